@@ -1,0 +1,63 @@
+# Every dependency is a Debian 12 package. A missing one stops configure with the
+# package name to install (scripts/setup.sh installs all of them).
+
+macro(gyroarray_require found_var what package)
+  if(NOT ${found_var})
+    message(FATAL_ERROR
+      "gyroarray: ${what} not found. Install the Debian package: "
+      "sudo apt-get install ${package}   (or run: bash scripts/setup.sh deps)")
+  endif()
+endmacro()
+
+find_package(Eigen3 3.4 QUIET NO_MODULE)
+gyroarray_require(Eigen3_FOUND "Eigen 3.4" libeigen3-dev)
+
+find_package(NLopt QUIET CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx)
+if(NLopt_FOUND AND NOT TARGET NLopt::nlopt_cxx AND TARGET NLopt::nlopt)
+  add_library(NLopt::nlopt_cxx ALIAS NLopt::nlopt)
+endif()
+find_path(NLOPT_HPP_DIR nlopt.hpp)
+if(NOT NLOPT_HPP_DIR)
+  set(NLopt_FOUND FALSE)
+endif()
+gyroarray_require(NLopt_FOUND "NLopt (C++ API, nlopt.hpp)" libnlopt-cxx-dev)
+
+find_package(OpenMP QUIET COMPONENTS CXX)
+gyroarray_require(OpenMP_CXX_FOUND "OpenMP for C++" "g++ (libgomp1)")
+
+find_package(HDF5 QUIET COMPONENTS C CXX)
+gyroarray_require(HDF5_FOUND "HDF5 with its C++ API" libhdf5-dev)
+if(NOT TARGET gyroarray_hdf5)
+  add_library(gyroarray_hdf5 INTERFACE)
+  target_include_directories(gyroarray_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(gyroarray_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+  target_compile_definitions(gyroarray_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+endif()
+
+find_package(yaml-cpp QUIET)
+gyroarray_require(yaml-cpp_FOUND "yaml-cpp" libyaml-cpp-dev)
+
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h)
+gyroarray_require(RANDOM123_INCLUDE_DIR "Random123 (Random123/philox.h)" librandom123-dev)
+if(NOT TARGET gyroarray_random123)
+  add_library(gyroarray_random123 INTERFACE)
+  target_include_directories(gyroarray_random123 SYSTEM INTERFACE ${RANDOM123_INCLUDE_DIR})
+endif()
+
+find_package(CLI11 QUIET CONFIG)
+gyroarray_require(CLI11_FOUND "CLI11" libcli11-dev)
+
+find_package(nlohmann_json 3 QUIET)
+gyroarray_require(nlohmann_json_FOUND "nlohmann-json" nlohmann-json3-dev)
+
+find_package(fmt QUIET)
+gyroarray_require(fmt_FOUND "fmt" libfmt-dev)
+
+if(GYROARRAY_BUILD_TESTS)
+  find_package(Catch2 2 QUIET)
+  gyroarray_require(Catch2_FOUND "Catch2 2.x" catch2)
+endif()
+if(GYROARRAY_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  gyroarray_require(benchmark_FOUND "Google Benchmark" libbenchmark-dev)
+endif()

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# One-command set-up for a fresh Debian 12 machine (idempotent: a second run skips the
+# installs and rebuilds incrementally).
+#
+#   bash scripts/setup.sh run    # install what is missing, build Release, run the main job
+#   bash scripts/setup.sh test   # install what is missing, build, run the whole test suite
+#                                # (Release, warnings as errors) and the fast tests again
+#                                # under AddressSanitizer + UndefinedBehaviorSanitizer
+#   bash scripts/setup.sh deps | build | asan | bench
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+JOBS=$(nproc 2>/dev/null || echo 2)
+
+PACKAGES=(cmake make g++ pkg-config git
+          libeigen3-dev libnlopt-cxx-dev libhdf5-dev libyaml-cpp-dev catch2
+          librandom123-dev libcli11-dev nlohmann-json3-dev libfmt-dev libbenchmark-dev
+          python3-numpy python3-h5py python3-matplotlib)
+
+install_deps() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" \
+      || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    echo "setup: all ${#PACKAGES[@]} Debian packages present"
+    return
+  fi
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  echo "setup: installing ${missing[*]}"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+    "${missing[@]}"
+}
+
+build_release() {
+  cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DGYROARRAY_WERROR=ON >/dev/null
+  cmake --build build/release -j"$JOBS"
+}
+
+build_asan() {
+  cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
+    -DGYROARRAY_SANITIZE=ON -DGYROARRAY_WERROR=ON -DGYROARRAY_BUILD_BENCHMARKS=OFF >/dev/null
+  cmake --build build/asan -j"$JOBS"
+}
+
+main_job() {
+  local bin="$ROOT/build/release/studies/cli/gyroarray"
+  "$bin" geometry --testbed
+}
+
+run_tests() {
+  echo "== Release build: whole suite =="
+  ctest --test-dir build/release --output-on-failure -j"$JOBS"
+  echo "== ASan+UBSan build: fast tests =="
+  build_asan
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
+}
+
+mode=${1:-run}
+case "$mode" in
+  deps)  install_deps ;;
+  build) install_deps; build_release ;;
+  run)   install_deps; build_release; main_job ;;
+  test)  install_deps; build_release; run_tests ;;
+  asan)  install_deps; build_asan ;;
+  bench) install_deps; build_release; bash scripts/bench.sh ;;
+  *) echo "usage: bash scripts/setup.sh [run|test|deps|build|asan|bench]" >&2; exit 2 ;;
+esac

@@ -1,0 +1,7 @@
+# studies/: YAML, JSON, HDF5 and CSV input/output, study runner, and the command line.
+gyroarray_module(studies
+  SOURCES yaml_util.cpp array_spec.cpp report.cpp
+  PUBLIC_DEPS gyroarray::geometry gyroarray::sim gyroarray::optim yaml-cpp
+              nlohmann_json::nlohmann_json fmt::fmt)
+add_subdirectory(recorded)
+add_subdirectory(cli)

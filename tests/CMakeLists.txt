@@ -1,0 +1,33 @@
+# gyroarray_add_tests(<name> SOURCES ... DEPS ...): one Catch2 executable per module,
+# registered twice with ctest: <name> runs every case not tagged [slow], <name>_slow runs
+# the [slow] cases (label "slow"). The sanitizer build runs `ctest -LE slow`.
+function(gyroarray_add_tests name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/catch_main.cpp ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_DEPS} gyroarray_warnings)
+  target_compile_definitions(${name} PRIVATE
+    GYROARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GYROARRAY_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  add_test(NAME ${name} COMMAND ${name} "~[slow]" --order decl --warn NoTests)
+  set_tests_properties(${name} PROPERTIES LABELS fast)
+  # Register the slow half only when some source has a [slow] case (so no ctest entry
+  # ever runs zero test cases); --warn NoTests makes an empty match a failure.
+  set(has_slow FALSE)
+  foreach(src ${T_SOURCES})
+    file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${src} text)
+    if(text MATCHES "\\[slow\\]")
+      set(has_slow TRUE)
+    endif()
+  endforeach()
+  if(has_slow)
+    add_test(NAME ${name}_slow COMMAND ${name} "[slow]" --order decl --warn NoTests)
+    set_tests_properties(${name}_slow PROPERTIES LABELS slow)
+  endif()
+endfunction()
+
+add_subdirectory(geometry)
+foreach(module sim optim studies recorded)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

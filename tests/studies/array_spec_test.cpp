@@ -1,0 +1,57 @@
+#include <catch2/catch.hpp>
+
+#include "geometry/array.hpp"
+#include "studies/array_spec.hpp"
+
+using namespace gyroarray;
+using namespace gyroarray::studies;
+
+TEST_CASE("array yaml: every sensor type parses into the expected axes",
+          "[studies][array_yaml]") {
+  const YNode n = YNode::load_string(R"(
+platform: icosahedron
+sensors:
+  - {type: az_el, azimuth_deg: 90, elevation_deg: 0, sigma_dps: 0.1}
+  - {type: axis, direction: [0, 0, 2], sigma_dps: 0.2}
+  - {type: triad, rotation_vector_deg: [0, 0, 90], sigma_dps: [0.1, 0.2, 0.3]}
+  - {type: triad, quaternion_wxyz: [1, 0, 0, 0], sigma_dps: 0.05}
+  - {type: triad, matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], sigma_dps: 0.05}
+  - {type: face, face: 1, sigma_dps: 0.04}
+correlations:
+  - {rows: [1, 2], rho: 0.5}
+)",
+                                     "a.yaml");
+  const geometry::SensorArray a = parse_array(n);
+  REQUIRE(a.rows() == 2 + 4 * 3);
+  CHECK((a.H().row(0) - Eigen::RowVector3d(0, 1, 0)).norm() < 1e-15);
+  CHECK((a.H().row(1) - Eigen::RowVector3d(0, 0, 1)).norm() < 1e-15);
+  CHECK((a.H().row(2) - Eigen::RowVector3d(0, 1, 0)).norm() < 1e-15);  // x rotated 90 about z
+  CHECK(a.R()(4, 4) == Approx(0.09));
+  CHECK(a.R()(0, 1) == Approx(0.5 * 0.1 * 0.2));
+  CHECK((a.H().bottomRows(3) - Eigen::Matrix3d::Identity()).norm() < 1e-15);  // face 1 = ref
+}
+
+TEST_CASE("array yaml: array_to_yaml reads back to the same H and R", "[studies][array_yaml]") {
+  std::vector<geometry::Sensor> s;
+  s.push_back(geometry::single_axis_az_el(12.3, 45.6, 0.07));
+  s.push_back(geometry::triad_from_rotation_vector(Eigen::Vector3d(0.1, -0.2, 0.3),
+                                                   Eigen::Vector3d(0.01, 0.02, 0.03)));
+  geometry::SensorArray a(s);
+  a.set_correlation(0, 2, -0.25);
+  const geometry::SensorArray b = parse_array(YNode::load_string(array_to_yaml(a), "rt"));
+  CHECK((a.H() - b.H()).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((a.R() - b.R()).cwiseAbs().maxCoeff() == 0.0);
+}
+
+TEST_CASE("array yaml: bad entries point at the offending key", "[studies][array_yaml]") {
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: axis, direction: [1, 0], sigma_dps: 1}\n", "b.yaml")),
+                    Catch::Contains("b.yaml:2:") && Catch::Contains("sensors[0].direction: expected a list of 3 numbers"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: triad, sigma_dps: 1}\n", "c.yaml")),
+                    Catch::Contains("exactly one of"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: face, face: 21, platform: icosahedron, sigma_dps: 1}\n", "d.yaml")),
+                    Catch::Contains("numbered 1..20"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensorz: []\n", "e.yaml")),
+                    Catch::Contains("did you mean 'sensors'?"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: axis, direction: [1, 0, 0], sigma_dps: 0}\n", "f.yaml")),
+                    Catch::Contains("sigma_dps > 0"));
+}
