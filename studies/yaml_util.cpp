@@ -61,8 +61,36 @@ std::string closest_match(const std::string& word, const std::vector<std::string
   return best;
 }
 
-YNode::YNode(YAML::Node node, std::string file, std::string path)
-    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
+YNode::YNode(YAML::Node node, std::string file, std::string path,
+             std::shared_ptr<const Overrides> overrides)
+    : node_(std::move(node)),
+      file_(std::move(file)),
+      path_(std::move(path)),
+      overrides_(std::move(overrides)) {}
+
+YNode YNode::with_overrides(std::shared_ptr<const Overrides> overrides) const {
+  YNode n(node_, file_, path_, std::move(overrides));
+  n.mark_ = mark_;
+  return n;
+}
+
+YNode YNode::child(YAML::Node node, const std::string& p) const {
+  if (overrides_) {
+    auto it = overrides_->find(p);
+    if (it != overrides_->end()) {
+      YNode o(YAML::Node(it->second), file_, p, overrides_);
+      if (node.IsDefined() && !node.IsNull() && node.Mark().line >= 0) o.mark_ = node.Mark();
+      else if (node_.IsDefined() && node_.Mark().line >= 0) o.mark_ = node_.Mark();
+      else o.mark_ = mark_;
+      return o;
+    }
+  }
+  YNode c(node, file_, p, overrides_);
+  if (!(node.IsDefined() && !node.IsNull() && node.Mark().line >= 0)) {
+    c.mark_ = (node_.IsDefined() && node_.Mark().line >= 0) ? std::optional<YAML::Mark>(node_.Mark()) : mark_;
+  }
+  return c;
+}
 
 YNode YNode::load_file(const std::string& file) {
   std::ifstream in(file);
@@ -83,12 +111,15 @@ YNode YNode::load_string(const std::string& text, const std::string& name) {
 
 void YNode::fail(const std::string& message) const {
   int line = 0, col = 0;
-  if (node_.IsDefined()) {
-    const YAML::Mark m = node_.Mark();
-    if (m.line >= 0) {
-      line = m.line + 1;
-      col = m.column + 1;
-    }
+  if (node_.IsDefined() && node_.Mark().line >= 0 && !mark_) {
+    line = node_.Mark().line + 1;
+    col = node_.Mark().column + 1;
+  } else if (mark_ && mark_->line >= 0) {
+    line = mark_->line + 1;
+    col = mark_->column + 1;
+  } else if (node_.IsDefined() && node_.Mark().line >= 0) {
+    line = node_.Mark().line + 1;
+    col = node_.Mark().column + 1;
   }
   throw YamlError(file_, line, col, path_, message);
 }
@@ -110,21 +141,25 @@ void YNode::expect_keys(const std::vector<std::string>& allowed) const {
 }
 
 bool YNode::has(const std::string& key) const {
-  return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+  if (overrides_ && overrides_->count(path_.empty() ? key : path_ + "." + key)) return true;
+  const YAML::Node& n = node_;
+  return n.IsMap() && n[key].IsDefined() && !n[key].IsNull();
 }
 
 YNode YNode::operator[](const std::string& key) const {
   const std::string p = path_.empty() ? key : path_ + "." + key;
   if (!node_.IsMap()) {
     if (node_.IsDefined() && !node_.IsNull()) fail("expected a map, got " + describe(node_));
-    return YNode(YAML::Node(YAML::NodeType::Undefined), file_, p);
+    return child(YAML::Node(YAML::NodeType::Undefined), p);
   }
-  return YNode(node_[key], file_, p);
+  const YAML::Node& const_node = node_;
+  return child(const_node[key], p);
 }
 
 YNode YNode::at(std::size_t index) const {
   if (!node_.IsSequence()) fail("expected a list, got " + describe(node_));
-  return YNode(node_[index], file_, path_ + "[" + std::to_string(index) + "]");
+  const YAML::Node& const_node = node_;
+  return child(const_node[index], path_ + "[" + std::to_string(index) + "]");
 }
 
 YNode YNode::required(const std::string& key) const {
@@ -135,8 +170,18 @@ YNode YNode::required(const std::string& key) const {
 
 std::vector<std::string> YNode::keys() const {
   std::vector<std::string> out;
-  if (!node_.IsMap()) return out;
-  for (auto it = node_.begin(); it != node_.end(); ++it) out.push_back(it->first.Scalar());
+  if (node_.IsMap()) {
+    for (auto it = node_.begin(); it != node_.end(); ++it) out.push_back(it->first.Scalar());
+  }
+  if (overrides_) {
+    const std::string prefix = path_.empty() ? "" : path_ + ".";
+    for (const auto& [k, v] : *overrides_) {
+      if (k.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string rest = k.substr(prefix.size());
+      if (rest.find_first_of(".[") != std::string::npos) continue;
+      if (std::find(out.begin(), out.end(), rest) == out.end()) out.push_back(rest);
+    }
+  }
   return out;
 }
 

@@ -6,6 +6,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,10 +36,17 @@ std::size_t edit_distance(const std::string& a, const std::string& b);
 /// The closest candidate within distance max(2, size/3), or empty.
 std::string closest_match(const std::string& word, const std::vector<std::string>& candidates);
 
+/// Values that replace (or add) scalars at full key paths ("runs[2].noise.sigma_dps"),
+/// as a sweep point does; errors in replaced values point at the original key.
+using Overrides = std::map<std::string, std::string>;
+
 /// A YAML node plus where it came from (file and key path).
 class YNode {
  public:
-  YNode(YAML::Node node, std::string file, std::string path = {});
+  YNode(YAML::Node node, std::string file, std::string path = {},
+        std::shared_ptr<const Overrides> overrides = {});
+  /// The same node seen through `overrides`.
+  YNode with_overrides(std::shared_ptr<const Overrides> overrides) const;
   /// Parses a file (syntax errors become YamlError with the position).
   static YNode load_file(const std::string& file);
   static YNode load_string(const std::string& text, const std::string& name = "<string>");
@@ -82,8 +91,11 @@ class YNode {
   double non_negative(const std::string& key, double fallback) const;  ///< >= 0
 
  private:
+  YNode child(YAML::Node node, const std::string& path) const;
   YAML::Node node_;
   std::string file_, path_;
+  std::shared_ptr<const Overrides> overrides_;
+  std::optional<YAML::Mark> mark_;  // location to report when node_ has none
 };
 
 }  // namespace gyroarray::studies

@@ -13,6 +13,7 @@ void add_simulate_command(CLI::App& app);   // studies/cli/cmd_simulate.cpp
 void add_allan_command(CLI::App& app);      // studies/cli/cmd_allan.cpp
 void add_search_command(CLI::App& app);     // studies/cli/cmd_search.cpp
 void add_optimize_command(CLI::App& app);   // studies/cli/cmd_optimize.cpp
+void add_run_command(CLI::App& app);        // studies/cli/cmd_run.cpp
 void add_recorded_commands(CLI::App& app);  // studies/cli/cmd_recorded.cpp (check, characterize, fuse)
 
 }  // namespace gyroarray::cli

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
                                         " (git " + gyroarray::kGitRevision + ")");
   app.require_subcommand(1);
   app.fallthrough(false);
+  gyroarray::cli::add_run_command(app);
   gyroarray::cli::add_geometry_command(app);
   gyroarray::cli::add_simulate_command(app);
   gyroarray::cli::add_allan_command(app);

@@ -1,0 +1,155 @@
+// gyroarray run STUDY.yaml: a batch design study (docs/studies.md).
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "studies/cli/cli_util.hpp"
+#include "studies/cli/commands.hpp"
+#include "studies/study.hpp"
+
+namespace gyroarray::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+struct RunArgs {
+  std::string file;
+  std::string out = "results";
+  int threads = 0;
+  long long seed = -1;
+  bool plot = false;
+  bool no_resume = false;
+  bool dry_run = false;
+  bool json = false;
+  bool quiet = false;
+};
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  void update(std::size_t done, std::size_t total, double within, const std::string& label) {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100) && within < 1.0) return;
+    last_ = now;
+    const double frac = total ? (static_cast<double>(done) + within) / static_cast<double>(total) : 1.0;
+    const int width = 30;
+    const int filled = static_cast<int>(frac * width + 0.5);
+    std::fprintf(stderr, "\r[%s%s] %5.1f%%  run %zu/%zu %-30.30s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), frac * 100.0,
+                 std::min(done + 1, total), total, label.c_str());
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool enabled_;
+  std::mutex mu_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+void run_command(const RunArgs& a) {
+  std::optional<std::uint64_t> seed;
+  if (a.seed >= 0) seed = static_cast<std::uint64_t>(a.seed);
+  const studies::Study study = studies::load_study(a.file, seed);  // validates everything
+  if (a.dry_run) {
+    std::string text = fmt::format("study '{}' ({}): {} run points, seed {}\n", study.name, a.file,
+                                   study.runs.size(), study.seed);
+    for (const auto& r : study.runs) {
+      std::string sw;
+      for (const auto& [k, v] : r.sweep) sw += fmt::format(" {}={}", k, v);
+      text += fmt::format("  {:>4}  {:<28} {:<18}{}\n", r.index, r.id, r.kind, sw);
+    }
+    print(text);
+    return;
+  }
+  studies::StudyRunOptions opt;
+  opt.out_dir = a.out;
+  opt.threads = a.threads;
+  opt.resume = !a.no_resume;
+  ProgressBar bar(!a.quiet && stderr_is_terminal());
+  std::size_t current_done = 0;
+  opt.on_run_done = [&](std::size_t done, std::size_t total, const std::string& id) {
+    current_done = done;
+    bar.update(done, total, 0.0, id);
+  };
+  opt.on_progress = [&](std::size_t index, double f) {
+    bar.update(current_done, study.runs.size(), f, study.runs[index].id);
+  };
+  g_stop = false;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  opt.stop_requested = [] { return g_stop.load(); };
+  const studies::StudyRunSummary s = studies::run_study(study, opt);
+  bar.finish();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (!s.complete) {
+    std::fprintf(stderr,
+                 "gyroarray: interrupted after %zu of %zu run points; finished runs kept in %s; "
+                 "run the same command again to resume\n",
+                 s.reused + s.executed, s.total, s.partial_path.c_str());
+    std::exit(130);
+  }
+  if (a.json) {
+    nlohmann::json j = {{"study", study.name},        {"hdf5", s.hdf5_path},
+                        {"csv", s.csv_path},          {"runs", s.total},
+                        {"executed", s.executed},     {"reused", s.reused},
+                        {"seconds", s.seconds}};
+    print(j.dump(2) + "\n");
+  } else {
+    std::string text = fmt::format("study '{}': {} run points ({} run, {} reused from a partial file) in {:.2f} s\n",
+                                   study.name, s.total, s.executed, s.reused, s.seconds);
+    for (std::size_t i = 0; i < study.runs.size(); ++i) {
+      const auto& r = study.runs[i];
+      std::string sw;
+      for (const auto& [k, v] : r.sweep) sw += fmt::format(" {}={}", k, v);
+      text += fmt::format("\n== {} ({}){}\n{}", r.id, r.kind, sw, s.tables[i]);
+    }
+    text += fmt::format("\nwrote {}\nwrote {}\n", s.hdf5_path, s.csv_path);
+    print(text);
+  }
+  if (a.plot) {
+    const std::string cmd = fmt::format("/usr/bin/python3 \"{}/scripts/plot_study.py\" \"{}\" --out \"{}\"",
+                                        GYROARRAY_SOURCE_DIR, s.hdf5_path, a.out);
+    if (std::system(cmd.c_str()) != 0)
+      throw std::runtime_error("--plot: the plotting script failed: " + cmd);
+  }
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Run a batch design study from YAML; write HDF5 + CSV results (docs/studies.md).");
+  cmd->footer(
+      "Examples:\n"
+      "  gyroarray run studies/table3.yaml                 # -> results/table3.h5, .csv\n"
+      "  gyroarray run studies/planar_pair.yaml --plot     # and PNG figures\n"
+      "  gyroarray run my.yaml --dry-run                   # validate, list the run points\n"
+      "An interrupted study (Ctrl-C) keeps its finished runs in <out>/<study>.h5.partial;\n"
+      "running the same command again resumes without redoing them.");
+  cmd->add_option("study", a->file, "study YAML file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", a->out, "output directory")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "override the study's seed (integer >= 0)");
+  cmd->add_flag("--plot", a->plot, "make PNG figures with scripts/plot_study.py");
+  cmd->add_flag("--no-resume", a->no_resume, "ignore a partial file and start again");
+  cmd->add_flag("--dry-run", a->dry_run, "validate and list run points, run nothing");
+  cmd->add_flag("--json", a->json, "print a JSON summary instead of tables");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([a] { run_command(*a); });
+}
+
+}  // namespace gyroarray::cli

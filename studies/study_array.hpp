@@ -1,0 +1,23 @@
+#pragma once
+// The `array:` section of a study: either the array YAML format (docs/array_yaml.md,
+// recognised by its `sensors` key) or a generator of identical sensors on platform faces:
+//
+//   array:
+//     platform: icosahedron
+//     faces: all            # list of 1-based faces, 'all', or 'table2' (the test bed)
+//     count: 5              # use the first `count` faces of that list (sweepable)
+//     positions: 1          # mounting position, one for all or one per face
+//     sensor: triad         # triad | single_axis (along the face normal)
+//     sigma_dps: 0.04       # or [sx, sy, sz] for triads
+//     reference_face: 1
+
+#include "geometry/array.hpp"
+#include "studies/yaml_util.hpp"
+
+namespace gyroarray::studies {
+
+/// The run's own `array`, else the study's.
+YNode array_node(const YNode& run, const YNode& study_root);
+geometry::SensorArray parse_study_array(const YNode& node);
+
+}  // namespace gyroarray::studies
