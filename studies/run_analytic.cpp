@@ -99,6 +99,7 @@ void register_analytic_kind() {
 void register_builtin_run_kinds() {
   static const bool once = [] {
     register_analytic_kind();
+    register_monte_carlo_kind();
     return true;
   }();
   (void)once;

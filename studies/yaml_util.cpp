@@ -19,7 +19,7 @@ std::string format_location(const std::string& file, int line, int column,
 }
 
 std::string describe(const YAML::Node& n) {
-  if (!n.IsDefined() || n.IsNull()) return "nothing";
+  if (!n.IsDefined() || n.IsNull()) return "nothing";  // IsDefined is safe on zombies
   if (n.IsScalar()) return "'" + n.Scalar() + "'";
   if (n.IsSequence()) return "a list";
   return "a map";
@@ -125,7 +125,7 @@ void YNode::fail(const std::string& message) const {
 }
 
 void YNode::expect_keys(const std::vector<std::string>& allowed) const {
-  if (!node_.IsMap()) fail("expected a map of keys, got " + describe(node_));
+  if (!is_map()) fail("expected a map of keys, got " + describe(node_));
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = it->first.Scalar();
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
@@ -143,12 +143,12 @@ void YNode::expect_keys(const std::vector<std::string>& allowed) const {
 bool YNode::has(const std::string& key) const {
   if (overrides_ && overrides_->count(path_.empty() ? key : path_ + "." + key)) return true;
   const YAML::Node& n = node_;
-  return n.IsMap() && n[key].IsDefined() && !n[key].IsNull();
+  return n.IsDefined() && n.IsMap() && n[key].IsDefined() && !n[key].IsNull();
 }
 
 YNode YNode::operator[](const std::string& key) const {
   const std::string p = path_.empty() ? key : path_ + "." + key;
-  if (!node_.IsMap()) {
+  if (!node_.IsDefined() || !node_.IsMap()) {
     if (node_.IsDefined() && !node_.IsNull()) fail("expected a map, got " + describe(node_));
     return child(YAML::Node(YAML::NodeType::Undefined), p);
   }
@@ -157,7 +157,7 @@ YNode YNode::operator[](const std::string& key) const {
 }
 
 YNode YNode::at(std::size_t index) const {
-  if (!node_.IsSequence()) fail("expected a list, got " + describe(node_));
+  if (!is_sequence()) fail("expected a list, got " + describe(node_));
   const YAML::Node& const_node = node_;
   return child(const_node[index], path_ + "[" + std::to_string(index) + "]");
 }
@@ -170,7 +170,7 @@ YNode YNode::required(const std::string& key) const {
 
 std::vector<std::string> YNode::keys() const {
   std::vector<std::string> out;
-  if (node_.IsMap()) {
+  if (node_.IsDefined() && node_.IsMap()) {
     for (auto it = node_.begin(); it != node_.end(); ++it) out.push_back(it->first.Scalar());
   }
   if (overrides_) {
@@ -186,7 +186,7 @@ std::vector<std::string> YNode::keys() const {
 }
 
 double YNode::as_double() const {
-  if (!node_.IsScalar()) fail("expected a number, got " + describe(node_));
+  if (!is_scalar()) fail("expected a number, got " + describe(node_));
   const std::string& s = node_.Scalar();
   try {
     std::size_t pos = 0;
@@ -199,7 +199,7 @@ double YNode::as_double() const {
 }
 
 long long YNode::as_int() const {
-  if (!node_.IsScalar()) fail("expected an integer, got " + describe(node_));
+  if (!is_scalar()) fail("expected an integer, got " + describe(node_));
   const std::string& s = node_.Scalar();
   try {
     std::size_t pos = 0;
@@ -212,7 +212,7 @@ long long YNode::as_int() const {
 }
 
 bool YNode::as_bool() const {
-  if (!node_.IsScalar()) fail("expected true or false, got " + describe(node_));
+  if (!is_scalar()) fail("expected true or false, got " + describe(node_));
   const std::string& s = node_.Scalar();
   if (s == "true" || s == "True" || s == "yes") return true;
   if (s == "false" || s == "False" || s == "no") return false;
@@ -220,19 +220,19 @@ bool YNode::as_bool() const {
 }
 
 std::string YNode::as_string() const {
-  if (!node_.IsScalar()) fail("expected a string, got " + describe(node_));
+  if (!is_scalar()) fail("expected a string, got " + describe(node_));
   return node_.Scalar();
 }
 
 std::vector<double> YNode::as_doubles() const {
-  if (!node_.IsSequence()) fail("expected a list of numbers, got " + describe(node_));
+  if (!is_sequence()) fail("expected a list of numbers, got " + describe(node_));
   std::vector<double> out;
   for (std::size_t i = 0; i < node_.size(); ++i) out.push_back(at(i).as_double());
   return out;
 }
 
 std::vector<long long> YNode::as_ints() const {
-  if (!node_.IsSequence()) fail("expected a list of integers, got " + describe(node_));
+  if (!is_sequence()) fail("expected a list of integers, got " + describe(node_));
   std::vector<long long> out;
   for (std::size_t i = 0; i < node_.size(); ++i) out.push_back(at(i).as_int());
   return out;

@@ -54,11 +54,12 @@ class YNode {
   const YAML::Node& raw() const { return node_; }
   const std::string& file() const { return file_; }
   const std::string& path() const { return path_; }
-  bool is_map() const { return node_.IsMap(); }
-  bool is_sequence() const { return node_.IsSequence(); }
-  bool is_scalar() const { return node_.IsScalar(); }
+  // A missing key gives an undefined node; every query is safe on it.
+  bool is_map() const { return node_.IsDefined() && node_.IsMap(); }
+  bool is_sequence() const { return node_.IsDefined() && node_.IsSequence(); }
+  bool is_scalar() const { return node_.IsDefined() && node_.IsScalar(); }
   bool defined() const { return node_.IsDefined() && !node_.IsNull(); }
-  std::size_t size() const { return node_.size(); }
+  std::size_t size() const { return node_.IsDefined() ? node_.size() : 0; }
 
   [[noreturn]] void fail(const std::string& message) const;
 

@@ -1,0 +1,99 @@
+// Benchmarks of the sim module (docs/sim.md reports the numbers).
+//   sim_bench --benchmark_filter=Pipeline    full pipeline, ns per sensor-axis sample
+//   sim_bench --benchmark_filter=Allan       Allan deviation at every octave tau
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "geometry/platform.hpp"
+#include "geometry/sensor.hpp"
+#include "sim/allan.hpp"
+#include "sim/monte_carlo.hpp"
+#include "sim/random.hpp"
+
+using namespace gyroarray;
+
+namespace {
+
+geometry::SensorArray triads(int count, double sigma_dps) {
+  const geometry::Platform ico = geometry::icosahedron();
+  std::vector<geometry::Sensor> s;
+  for (int f = 0; f < count; ++f)
+    s.push_back(geometry::triad_on_face(ico, f, 0, Eigen::Vector3d::Constant(sigma_dps)));
+  return geometry::SensorArray(s);
+}
+
+// The benchmark pipeline: white noise + bias walk + quantization + causal moving-average
+// de-biasing + WLS fusion + streaming statistics, 10 triads at 100 Hz.
+sim::SimOptions pipeline_options(std::int64_t trials, int threads) {
+  sim::SimOptions o;
+  o.rate_hz = 100.0;
+  o.duration_s = 600.0;
+  o.trials = trials;
+  o.threads = threads;
+  o.errors.bias_walk_dps_rt_s = 1e-4;
+  o.quantization = sim::Quantization::kRound;
+  o.bias_method = sim::BiasMethod::kMovingAverageCausal;
+  o.window = 101;
+  return o;
+}
+
+void BM_Pipeline(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  const std::int64_t trials = 2 * threads;
+  const geometry::SensorArray array = triads(10, 0.04);
+  const sim::MonteCarlo mc(array, pipeline_options(trials, threads));
+  for (auto _ : state) {
+    sim::TrialSet set = mc.run(0, trials);
+    benchmark::DoNotOptimize(set);
+  }
+  const double samples = static_cast<double>(trials) * 60000.0 * array.rows();
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      samples, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_sample_core"] = benchmark::Counter(
+      samples / threads,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["threads"] = threads;
+}
+// Wall time (ns_per_sample: the array's throughput; ns_per_sample_core: per core).
+BENCHMARK(BM_Pipeline)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// Process CPU time of all threads: ns_per_sample is then the cost per core, independent
+// of other load on the machine; equal for 1 and 2 threads means no parallel overhead.
+BENCHMARK(BM_Pipeline)->Name("BM_PipelineCpu")->Arg(1)->Arg(2)->MeasureProcessCPUTime()
+    ->Unit(benchmark::kMillisecond);
+
+void BM_Normals(benchmark::State& state) {
+  std::vector<float> z(4096);
+  std::uint64_t first = 0;
+  for (auto _ : state) {
+    sim::fill_normals({1, 2, 3}, first, z.size(), z.data());
+    first += z.size();
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.counters["ns_per_normal"] = benchmark::Counter(
+      static_cast<double>(z.size()),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Normals);
+
+void BM_AllanOctave(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> y(n);
+  std::vector<float> z(1 << 16);
+  for (std::size_t i = 0; i < n; i += z.size()) {
+    const std::size_t k = std::min(z.size(), n - i);
+    sim::fill_normals({7, 0, 1}, i, k, z.data());
+    for (std::size_t j = 0; j < k; ++j) y[i + j] = 0.04 * z[j];
+  }
+  for (auto _ : state) {
+    sim::AllanResult r = sim::allan_deviation(y, 100.0);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["samples"] = static_cast<double>(n);
+}
+BENCHMARK(BM_AllanOctave)->Arg(1000000)->Arg(100000000)->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,3 @@
+gyroarray_add_tests(sim_tests
+  SOURCES random_test.cpp moments_test.cpp allan_test.cpp monte_carlo_test.cpp
+  DEPS gyroarray::sim)

@@ -1,0 +1,94 @@
+#include <catch2/catch.hpp>
+
+#include <Random123/philox.h>
+
+#include <cmath>
+#include <vector>
+
+#include "geometry/errors.hpp"
+#include "sim/moments.hpp"
+#include "sim/random.hpp"
+
+using namespace gyroarray::sim;
+
+TEST_CASE("random: philox4x32_10 is Random123's philox4x32 (10 rounds)", "[sim][random]") {
+  for (std::uint32_t t = 0; t < 50; ++t) {
+    const r123::Philox4x32::ctr_type c = {{t, 7u * t, 0xDEADBEEFu, t ^ 0x12345678u}};
+    const r123::Philox4x32::key_type k = {{0x9E3779B9u + t, 3u * t}};
+    const r123::Philox4x32::ctr_type ref = r123::Philox4x32()(c, k);
+    const auto got = philox4x32_10({c[0], c[1], c[2], c[3]}, {k[0], k[1]});
+    for (int i = 0; i < 4; ++i) CHECK(got[i] == ref[i]);
+  }
+}
+
+TEST_CASE("random: vectorised block normals equal scalar Box-Muller of Philox bit for bit",
+          "[sim][random][determinism]") {
+  const StreamAddress a{0x0123456789ABCDEFull, 42, stream_id(StreamKind::kWhite, 3, 2)};
+  const std::size_t n = 1003;
+  for (std::uint64_t first : {0ull, 1ull, 2ull, 3ull, 4ull, 1000001ull}) {
+    std::vector<float> z(n);
+    fill_normals(a, first, n, z.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint64_t idx = first + i, block = idx / 4;
+      const auto w = philox4x32_10({static_cast<std::uint32_t>(block),
+                                    static_cast<std::uint32_t>(block >> 32), a.trial, a.stream},
+                                   {static_cast<std::uint32_t>(a.seed),
+                                    static_cast<std::uint32_t>(a.seed >> 32)});
+      const int lane = static_cast<int>(idx % 4);
+      const auto pair = lane < 2 ? box_muller(w[0], w[1]) : box_muller(w[2], w[3]);
+      REQUIRE(z[i] == pair[static_cast<std::size_t>(lane % 2)]);
+    }
+  }
+}
+
+TEST_CASE("random: Box-Muller extremes are finite and bounded by sqrt(-2 ln 2^-31)",
+          "[sim][random]") {
+  const double bound = std::sqrt(-2.0 * std::log(std::ldexp(1.0, -31))) * (1 + 1e-5);
+  for (std::uint32_t a : {0u, 1u, 2u, 0x7FFFFFFFu, 0xFFFFFFFEu, 0xFFFFFFFFu}) {
+    for (std::uint32_t b : {0u, 0x3FFFFFFFu, 0x40000000u, 0x80000000u, 0xC0000000u, 0xFFFFFFFFu}) {
+      const auto z = box_muller(a, b);
+      CHECK(std::isfinite(z[0]));
+      CHECK(std::abs(z[0]) <= bound);
+      CHECK(std::abs(z[1]) <= bound);
+    }
+  }
+  // u1 = 2^-31 with angle 0 gives the largest value, r = 6.55.
+  CHECK(box_muller(0u, 0x20000000u)[0] == Approx(std::sqrt(62.0 * std::log(2.0))).epsilon(1e-5));
+}
+
+TEST_CASE("random: 2^22 normals have mean 0, variance 1, skewness 0 and kurtosis 3 within CI",
+          "[sim][random][statistics]") {
+  const std::size_t n = std::size_t{1} << 22;
+  std::vector<float> z(n);
+  fill_normals({5, 0, stream_id(StreamKind::kUser, 0, 0)}, 0, n, z.data());
+  std::vector<double> x(z.begin(), z.end());
+  MomentAccumulator acc;
+  acc.add_block(x.data(), n);
+  const Moments m = moments(acc);
+  // Standard errors for iid N(0,1): mean 1/sqrt(n), variance sqrt(2/n), skewness
+  // sqrt(6/n), kurtosis sqrt(24/n). Tolerance 4.4 standard errors: two-sided false-failure
+  // probability 1e-5 per check.
+  const double nd = static_cast<double>(n), k = 4.4;
+  CHECK(std::abs(m.mean) < k / std::sqrt(nd));
+  CHECK(std::abs(m.variance - 1.0) < k * std::sqrt(2.0 / nd));
+  CHECK(std::abs(m.skewness) < k * std::sqrt(6.0 / nd));
+  CHECK(std::abs(m.kurtosis - 3.0) < k * std::sqrt(24.0 / nd));
+  // Tail: P(|z| > 3) = 0.0026998; binomial standard error.
+  std::size_t tail = 0;
+  for (float v : z) tail += std::abs(v) > 3.0f;
+  const double p = 0.0026997960632601866;
+  CHECK(std::abs(static_cast<double>(tail) - p * nd) < k * std::sqrt(nd * p * (1 - p)));
+}
+
+TEST_CASE("random: streams of different trial, stream or seed are different",
+          "[sim][random]") {
+  std::vector<float> a(64), b(64), c(64), d(64);
+  fill_normals({1, 0, 1}, 0, 64, a.data());
+  fill_normals({1, 1, 1}, 0, 64, b.data());
+  fill_normals({1, 0, 2}, 0, 64, c.data());
+  fill_normals({2, 0, 1}, 0, 64, d.data());
+  CHECK(a != b);
+  CHECK(a != c);
+  CHECK(a != d);
+  CHECK_THROWS_AS(stream_id(StreamKind::kWhite, 70000, 0), gyroarray::InvalidInput);
+}
