@@ -1,4 +1,5 @@
-# optim/: exhaustive search and NLopt optimisation (issue 4). Sources are added as they land.
-add_library(gyroarray_optim INTERFACE)
-add_library(gyroarray::optim ALIAS gyroarray_optim)
-target_link_libraries(gyroarray_optim INTERFACE gyroarray::geometry)
+# optim/: objectives on H^T R^-1 H, exact exhaustive search over platform sites, and
+# continuous NLopt optimisation of free geometries (issue 4, docs/optim.md).
+gyroarray_module(optim
+  SOURCES objective.cpp search.cpp continuous.cpp
+  PUBLIC_DEPS gyroarray::geometry NLopt::nlopt_cxx OpenMP::OpenMP_CXX)

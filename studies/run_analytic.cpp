@@ -100,6 +100,8 @@ void register_builtin_run_kinds() {
   static const bool once = [] {
     register_analytic_kind();
     register_monte_carlo_kind();
+    register_search_kind();
+    register_optimize_kind();
     return true;
   }();
   (void)once;

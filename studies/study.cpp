@@ -335,34 +335,50 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
   };
   auto last_checkpoint = std::chrono::steady_clock::now();
   std::size_t finished = sum.reused;
-  for (std::size_t i = 0; i < study.runs.size(); ++i) {
-    if (done[i]) continue;
-    if (options.stop_requested && options.stop_requested()) {
-      checkpoint();
-      sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      return sum;
-    }
-    const PreparedRun& pr = study.runs[i];
-    RunContext ctx;
-    ctx.seed = study.seed;
-    ctx.threads = options.threads;
-    if (options.on_progress) ctx.progress = [&options, i](double f) { options.on_progress(i, f); };
-    const auto r0 = std::chrono::steady_clock::now();
-    RunOutput out = pr.execute(ctx);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
-    stamp_run(out.group, pr, out);
-    out.group.attributes["seconds"] = fmt::format("{:.3f}", secs);
+  std::vector<std::size_t> pending;
+  for (std::size_t i = 0; i < study.runs.size(); ++i)
+    if (!done[i]) pending.push_back(i);
+
+  RunContext ctx0;
+  ctx0.seed = study.seed;
+  ctx0.threads = options.threads;
+  bool stopped = false;
+  auto stop = [&] {
+    if (!stopped && options.stop_requested && options.stop_requested()) stopped = true;
+    return stopped;
+  };
+  auto on_done = [&](std::size_t i, RunOutput out) {
+    stamp_run(out.group, study.runs[i], out);
     outputs[i] = std::move(out);
     done[i] = true;
     ++sum.executed;
     ++finished;
-    if (options.on_run_done) options.on_run_done(finished, sum.total, pr.id);
+    if (options.on_run_done) options.on_run_done(finished, sum.total, study.runs[i].id);
     const auto now = std::chrono::steady_clock::now();
     if (finished < sum.total &&
         std::chrono::duration<double>(now - last_checkpoint).count() >= options.checkpoint_interval_s) {
       checkpoint();
       last_checkpoint = now;
     }
+  };
+  if (options.executor) {
+    options.executor(study, pending, ctx0, on_done, stop);
+  } else {
+    for (std::size_t i : pending) {
+      if (stop()) break;
+      RunContext ctx = ctx0;
+      if (options.on_progress) ctx.progress = [&options, i](double f) { options.on_progress(i, f); };
+      const auto r0 = std::chrono::steady_clock::now();
+      RunOutput out = study.runs[i].execute(ctx);
+      out.group.attributes["seconds"] = fmt::format(
+          "{:.3f}", std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count());
+      on_done(i, std::move(out));
+    }
+  }
+  if (std::find(done.begin(), done.end(), false) != done.end()) {
+    checkpoint();
+    sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return sum;
   }
   write_hdf5_atomic(sum.hdf5_path, study_results(study, outputs, started, utc_now_iso8601(), true));
   write_text_atomic(sum.csv_path, study_csv(study, outputs));

@@ -43,6 +43,14 @@ struct PreparedRun {
   std::string resolved_yaml;    ///< the run's YAML after sweep substitution
   double cost = 1.0;            ///< relative work estimate (for load balancing)
   std::function<RunOutput(const RunContext&)> execute;
+  /// Optional split of this run point into `units` independent work units (trial
+  /// chunks, search subtrees) for distribution over processes: execute_units(ctx, b, e)
+  /// returns an opaque serialized partial result of units [b, e); combine(ctx, partials)
+  /// merges partials that cover [0, units) in ascending unit order. Any split must give
+  /// a RunOutput bit-identical to execute(ctx). units == 0: not splittable.
+  std::uint64_t units = 0;
+  std::function<std::string(const RunContext&, std::uint64_t, std::uint64_t)> execute_units;
+  std::function<RunOutput(const RunContext&, const std::vector<std::string>&)> combine;
 };
 
 struct Study {
@@ -71,6 +79,15 @@ Study load_study(const std::string& file, std::optional<std::uint64_t> seed_over
 Study load_study_text(const std::string& text, const std::string& name,
                       std::optional<std::uint64_t> seed_override = {});
 
+/// Executes pending run points and reports each finished one through `done(index,
+/// output)` (called on the calling thread, in any order). The default executor runs them
+/// one after the other in this process; the MPI executor (studies/mpi/) spreads run
+/// points and their work units over ranks. It must stop early when `stop()` is true.
+using RunExecutor = std::function<void(const Study& study, const std::vector<std::size_t>& pending,
+                                       const RunContext& base,
+                                       const std::function<void(std::size_t, RunOutput)>& done,
+                                       const std::function<bool()>& stop)>;
+
 struct StudyRunOptions {
   std::string out_dir = "results";   ///< files go to out_dir/<study>.h5 and .csv
   int threads = 0;
@@ -82,6 +99,8 @@ struct StudyRunOptions {
   std::function<void(std::size_t, double)> on_progress;
   /// Polled between run points; returning true stops the study (partial kept).
   std::function<bool()> stop_requested;
+  /// How pending run points are executed (empty: in this process, in index order).
+  RunExecutor executor;
 };
 
 struct StudyRunSummary {

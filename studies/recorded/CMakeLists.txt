@@ -1,4 +1,6 @@
 # studies/recorded/: import, checking, synchronisation and characterisation of recorded
-# gyro data (issue 6). Placeholder until its sources land.
-add_library(gyroarray_recorded INTERFACE)
-add_library(gyroarray::recorded ALIAS gyroarray_recorded)
+# gyro data (issue 6). File I/O lives here (it is the import layer); it never prints.
+gyroarray_module(recorded
+  SOURCES recording.cpp import.cpp check.cpp sync.cpp characterize.cpp fuse.cpp detail/findings.cpp
+  PUBLIC_DEPS gyroarray::geometry gyroarray::sim gyroarray::optim gyroarray_hdf5
+  PRIVATE_DEPS fmt::fmt)

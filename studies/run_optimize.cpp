@@ -1,0 +1,163 @@
+// Run kind `optimize`: free geometry by NLopt (optim/continuous.hpp), compared with the
+// analytic bound and, optionally, with the best sensor set of a platform.
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "optim/continuous.hpp"
+#include "optim/search.hpp"
+#include "studies/array_spec.hpp"
+#include "studies/report.hpp"
+#include "studies/run_kinds.hpp"
+#include "studies/search_spec.hpp"
+
+namespace gyroarray::studies {
+
+void register_optimize_kind() {
+  register_run_kind("optimize", [](const YNode& run, const YNode&, PreparedRun& pr) {
+    run.expect_keys({"kind", "name", "sweep", "n", "sensor", "sigma_dps", "sigmas_dps",
+                     "dimension", "fixed", "objective", "weights", "faults", "algorithm",
+                     "starts", "max_evaluations", "polish", "elevation_min_deg",
+                     "elevation_max_deg", "min_axis_angle_deg", "compare_platform"});
+    const long long n = run.required("n").as_int();
+    if (n < 1 || n > 200) run["n"].fail("expected 1..200 free sensors");
+    const std::string sensor = run.get_choice("sensor", {"single_axis", "triad"}, "single_axis");
+    const std::string dim = run.get_choice("dimension", {"spatial", "planar"}, "spatial");
+    optim::GeometryProblem gp;
+    gp.dimension = dim == "planar" ? geometry::Dimension::kPlanar : geometry::Dimension::kSpatial;
+    Eigen::Vector3d sig = Eigen::Vector3d::Constant(1.0);
+    const YNode sn = run["sigma_dps"];
+    if (sn.defined()) sig = sn.is_sequence() ? sn.as_vector3() : Eigen::Vector3d::Constant(sn.as_double());
+    if (!(sig.minCoeff() > 0)) sn.fail("expected sigma_dps > 0 deg/s");
+    std::vector<double> per_sensor;
+    if (run.has("sigmas_dps")) {
+      per_sensor = run["sigmas_dps"].as_doubles();
+      if (static_cast<long long>(per_sensor.size()) != n)
+        run["sigmas_dps"].fail(fmt::format("expected {} values (one per free sensor)", n));
+    }
+    for (long long i = 0; i < n; ++i) {
+      optim::FreeSensor fs;
+      fs.kind = sensor == "triad" ? optim::FreeKind::kTriad : optim::FreeKind::kSingleAxis;
+      fs.sigma_xyz_dps = per_sensor.empty() ? sig : Eigen::Vector3d::Constant(per_sensor[static_cast<std::size_t>(i)]);
+      fs.name = fmt::format("free {}", i + 1);
+      gp.free.push_back(fs);
+    }
+    if (run.has("fixed")) {
+      const YNode f = run["fixed"];
+      for (std::size_t i = 0; i < f.size(); ++i) gp.fixed.push_back(parse_sensor(f.at(i), ""));
+    }
+    gp.objective = parse_objective(run);
+    gp.min_elevation_deg = run.get_double("elevation_min_deg", -90.0);
+    gp.max_elevation_deg = run.get_double("elevation_max_deg", 90.0);
+    gp.min_axis_angle_deg = run.non_negative("min_axis_angle_deg", 0.0);
+    optim::OptimizeOptions oo;
+    try {
+      oo.algorithm = optim::algorithm_from_string(run.get_string("algorithm", "slsqp"));
+    } catch (const InvalidInput& e) {
+      run["algorithm"].fail(e.what());
+    }
+    const long long starts = run.get_int("starts", oo.starts);
+    if (starts < 1 || starts > 100000) run["starts"].fail("expected 1..100000");
+    oo.starts = static_cast<int>(starts);
+    const long long me = run.get_int("max_evaluations", oo.max_evaluations);
+    if (me < 1) run["max_evaluations"].fail("expected >= 1");
+    oo.max_evaluations = static_cast<int>(me);
+    oo.polish = run.get_bool("polish", true);
+    try {
+      gp.validate();
+      oo.validate();
+    } catch (const InvalidInput& e) {
+      run.fail(e.what());
+    }
+    std::string compare = run.get_string("compare_platform", "");
+    std::shared_ptr<optim::SearchProblem> cmp;
+    if (!compare.empty()) {
+      if (!gp.fixed.empty() || gp.dimension == geometry::Dimension::kPlanar)
+        run["compare_platform"].fail("a platform comparison needs a spatial array without fixed sensors");
+      YAML::Node spec;
+      spec["platform"] = compare;
+      spec["sensor"] = sensor;
+      if (sensor == "triad") {
+        for (int i = 0; i < 3; ++i) spec["sigma_dps"].push_back(sig(i));
+      } else {
+        spec["sigma_dps"] = sig(0);
+      }
+      cmp = std::make_shared<optim::SearchProblem>(parse_search_problem(YNode(spec, run.file(), run.path() + ".compare_platform")));
+    }
+    pr.cost = static_cast<double>(oo.starts) * static_cast<double>(n);
+    const std::size_t index = pr.index;
+    pr.execute = [gp, oo, cmp, n, index](const RunContext& ctx) {
+      optim::OptimizeOptions o = oo;
+      o.seed = ctx.seed * 0x9E3779B97F4A7C15ull + index;
+      const optim::OptimizeResult r = optim::optimize_geometry(gp, o);
+      RunOutput out;
+      Group& g = out.group;
+      out.group.attributes["status"] = r.status;
+      g.datasets["success"] = Dataset::scalar(r.success ? 1 : 0, "1");
+      g.datasets["value"] = Dataset::scalar(r.value, objective_units(gp.objective.kind), "objective at the optimum");
+      if (r.bound) g.datasets["bound"] = Dataset::scalar(*r.bound, "(deg/s)^2", "d^2 / sum(1/sigma^2)");
+      if (r.gap_rel) g.datasets["gap_rel"] = Dataset::scalar(*r.gap_rel, "1", "value / bound - 1");
+      g.datasets["evaluations"] = Dataset::scalar(r.evaluations, "1");
+      g.datasets["max_constraint_violation"] = Dataset::scalar(r.max_constraint_violation, "deg");
+      std::vector<double> azel, rv, starts_v;
+      for (const auto& a : r.az_el_deg) { azel.push_back(a(0)); azel.push_back(a(1)); }
+      for (const auto& v : r.rotation_vectors_rad) for (int i = 0; i < 3; ++i) rv.push_back(v(i));
+      if (!azel.empty()) g.datasets["az_el"] = Dataset::matrix(azel, azel.size() / 2, 2, "deg", "azimuth, elevation of each free single-axis sensor");
+      if (!rv.empty()) g.datasets["rotation_vectors"] = Dataset::matrix(rv, rv.size() / 3, 3, "rad", "R_body_sensor of each free triad");
+      std::string statuses;
+      for (const auto& s : r.starts) {
+        starts_v.push_back(s.value);
+        statuses += fmt::format("start {}: {} ({} evaluations, value {:.12g})\n", s.start, s.status, s.evaluations, s.value);
+      }
+      g.datasets["start_values"] = Dataset::vector(starts_v, objective_units(gp.objective.kind));
+      g.texts["start_statuses"] = statuses;
+      double mean_sigma = std::nan("");
+      if (r.success) {
+        const geometry::SensorArray a = r.array();
+        put_array(g, a);
+        const geometry::Analysis an = geometry::analyze(a);
+        put_analysis(g.group("analytic"), an);
+        mean_sigma = an.mean_sigma_dps;
+      }
+      double platform_best = std::nan("");
+      if (cmp) {
+        optim::SearchOptions so;
+        so.min_size = so.max_size = static_cast<int>(n);
+        so.threads = ctx.threads;
+        const optim::SearchSummary s = optim::exhaustive_search(*cmp, gp.objective, so);
+        platform_best = s.by_size.front().best.value;
+        g.datasets["platform_best_value"] = Dataset::scalar(platform_best, objective_units(gp.objective.kind),
+                                                            "best set of n sensors on the comparison platform");
+        g.attributes["platform_best_set"] = [&] {
+          std::string l;
+          for (int i : s.by_size.front().best.sites) l += (l.empty() ? "" : "; ") + cmp->sites[static_cast<std::size_t>(i)].label;
+          return l;
+        }();
+      }
+      out.summary = {{"n", std::to_string(n)},
+                     {"objective", optim::to_string(gp.objective.kind)},
+                     {"success", r.success ? "yes" : "no"},
+                     {"status", r.status},
+                     {"value", num(r.value)},
+                     {"bound", r.bound ? num(*r.bound) : ""},
+                     {"gap_rel", r.gap_rel ? num(*r.gap_rel) : ""},
+                     {"mean_sigma_dps", num(mean_sigma)},
+                     {"platform_best_value", cmp ? num(platform_best) : ""}};
+      out.table = fmt::format("  {} free {} ; objective {} ; {} ({} starts, {} evaluations, {:.2f} s)\n",
+                              n, gp.free.front().kind == optim::FreeKind::kTriad ? "triads" : "single-axis sensors",
+                              optim::to_string(gp.objective.kind), r.status, r.starts.size(), r.evaluations, r.seconds);
+      out.table += fmt::format("  value {:.12g}", r.value);
+      if (r.bound) out.table += fmt::format("   bound {:.12g}   gap {:.3g}", *r.bound, r.gap_rel ? *r.gap_rel : 0.0);
+      if (cmp) out.table += fmt::format("   best platform set {:.12g}", platform_best);
+      out.table += "\n";
+      for (std::size_t i = 0; i < r.az_el_deg.size(); ++i)
+        out.table += fmt::format("    sensor {:>2}: az {:9.4f} deg  el {:9.4f} deg\n", i + 1, r.az_el_deg[i](0), r.az_el_deg[i](1));
+      for (std::size_t i = 0; i < r.rotation_vectors_rad.size(); ++i)
+        out.table += fmt::format("    triad {:>2}: rotation vector [{:.6f}, {:.6f}, {:.6f}] rad\n", i + 1,
+                                 r.rotation_vectors_rad[i](0), r.rotation_vectors_rad[i](1), r.rotation_vectors_rad[i](2));
+      return out;
+    };
+  });
+}
+
+}  // namespace gyroarray::studies

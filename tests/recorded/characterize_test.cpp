@@ -1,0 +1,166 @@
+// Round trip: simulate an array with known noise (sim module), write it in the Razor
+// format, import, check, characterise, and recover the simulated parameters.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "geometry/sensor.hpp"
+#include "sim/monte_carlo.hpp"
+#include "studies/recorded/characterize.hpp"
+#include "studies/recorded/check.hpp"
+#include "studies/recorded/import.hpp"
+#include "test_files.hpp"
+
+using namespace gyroarray;
+using namespace gyroarray::recorded;
+using gyroarray::recorded::testing::TempDir;
+
+namespace {
+
+constexpr double kRateHz = 50.0;
+constexpr double kQ = 1.0 / 14.375;  // ITG-3200 LSB [deg/s]
+
+/// Two static triads with per-axis white noise and turn-on biases, one recorded trial.
+struct Simulated {
+  std::vector<Eigen::Vector3d> sigma_dps = {{0.08, 0.10, 0.12}, {0.09, 0.11, 0.13}};
+  std::vector<Eigen::Vector3d> bias_dps = {{0.5, -0.3, 1.2}, {-0.7, 0.2, 0.9}};
+  sim::TimeSeries series;
+};
+
+Simulated simulate_two_triads(double duration_s) {
+  Simulated s;
+  std::vector<geometry::Sensor> sensors;
+  for (int i = 0; i < 2; ++i)
+    sensors.push_back(geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), s.sigma_dps[i],
+                                                    fmt::format("gyro {}", i + 1)));
+  sim::SimOptions o;
+  o.rate_hz = kRateHz;
+  o.duration_s = duration_s;
+  o.trials = 1;
+  o.seed = 20261212;
+  o.threads = 1;
+  o.quantization = sim::Quantization::kRound;
+  o.quant_step_dps = kQ;
+  o.record_trials = 1;
+  for (int i = 0; i < 2; ++i)
+    for (int a = 0; a < 3; ++a) {
+      sim::AxisErrors e;
+      e.bias_dps = s.bias_dps[static_cast<std::size_t>(i)](a);
+      o.axis_errors.push_back(e);
+    }
+  const sim::SimSummary summary = sim::simulate(geometry::SensorArray(sensors), o);
+  s.series = summary.series.at(0);
+  return s;
+}
+
+/// Razor lines of sensor `i`: time [ms], accel, mag (fixed), gyro xyz.
+std::string razor_text(const sim::TimeSeries& ts, int sensor) {
+  std::string text;
+  const auto& x = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor)];
+  const auto& y = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor + 1)];
+  const auto& z = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor + 2)];
+  for (std::size_t k = 0; k < x.size(); ++k)
+    text += fmt::format("{:.1f},3,-5,256,210,-95,402,{:.6f},{:.6f},{:.6f}\n",
+                        1000.0 * static_cast<double>(k) / kRateHz, x[k], y[k], z[k]);
+  return text;
+}
+
+}  // namespace
+
+TEST_CASE("characterize: simulated Razor files give back sigma, bias and ARW within their "
+          "confidence intervals",
+          "[recorded][characterize][roundtrip]") {
+  const double duration_s = 600.0;  // 30 000 samples per axis
+  const Simulated sim = simulate_two_triads(duration_s);
+  TempDir dir("roundtrip");
+  std::vector<std::string> paths;
+  for (int i = 0; i < 2; ++i)
+    paths.push_back(dir.write(fmt::format("razor_{}.txt", i + 1), razor_text(sim.series, i)));
+
+  ImportOptions io;
+  io.format = FileFormat::kRazor;
+  io.quant_step_dps = kQ;
+  CheckOptions co;
+  co.full_scale_dps = 2000.0;
+  const CheckReport rep = check_recordings(import_files(paths, io), co);
+  REQUIRE(rep.open_errors() == 0);
+  CHECK(rep.count(Severity::kWarning) == 0);
+
+  CharacterizeOptions opt;
+  opt.sigma_confidence = 0.999;
+  opt.allan.confidence = 0.999;
+  const auto chars = characterize(rep.recordings, opt);
+  REQUIRE(chars.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    REQUIRE(chars[i].axes.size() == 3);
+    CHECK(chars[i].rate_hz == Approx(kRateHz).epsilon(1e-9));
+    for (int a = 0; a < 3; ++a) {
+      const AxisCharacterization& ax = chars[i].axes[static_cast<std::size_t>(a)];
+      const double sigma = sim.sigma_dps[i](a), bias = sim.bias_dps[i](a);
+      INFO("sensor " << i + 1 << " axis " << a << " sigma " << sigma);
+      CHECK(ax.samples == 30000);
+      REQUIRE(ax.sheppard);
+      CHECK_FALSE(ax.sheppard->unreliable);
+      // Sheppard-corrected std against the simulated white sigma: the 99.9 % interval of
+      // a std from 30 000 samples is +-1.9 %, scaled here from the measured std.
+      // False-failure probability 0.1 % per axis (0.6 % for the six).
+      const double rel_low = ax.std_interval.low / ax.moments.std;
+      const double rel_high = ax.std_interval.high / ax.moments.std;
+      CHECK(ax.sigma_dps >= sigma * rel_low);
+      CHECK(ax.sigma_dps <= sigma * rel_high);
+      // Bias: the mean of white noise has std sigma / sqrt(n); 3.3 sigma is 99.9 %.
+      CHECK(std::abs(ax.moments.mean - bias) < 3.3 * sigma / std::sqrt(30000.0));
+      CHECK(ax.moments.kurtosis == Approx(3.0).margin(0.15));
+      // White rate noise plus quantization noise (q^2/12): ADEV(tau) = sqrt(var tau0 / tau).
+      // At tau = 1 s (m = 64 is the nearest octave: tau = 1.28 s) the 99.9 % interval of
+      // the overlapping estimator must hold the model value.
+      const double white_var = sigma * sigma + kQ * kQ / 12.0;
+      bool checked = false;
+      for (const auto& p : ax.allan.points) {
+        if (p.m != 64) continue;
+        const double model = std::sqrt(white_var / kRateHz / p.tau_s);
+        CHECK(model >= p.deviation_low);
+        CHECK(model <= p.deviation_high);
+        checked = true;
+      }
+      CHECK(checked);
+      REQUIRE(ax.fit);
+      // ARW from the IEEE-952 fit: N = sqrt(var / rate) [deg/sqrt(s)]; the fit pools
+      // all taus, so allow the 99.9 % interval of the tau = 1.28 s point (about +-5 %).
+      CHECK(ax.fit->terms.N_deg_rt_s == Approx(std::sqrt(white_var / kRateHz)).epsilon(0.05));
+    }
+  }
+}
+
+TEST_CASE("characterize: YAML, CSV and HDF5 outputs carry every sensor axis",
+          "[recorded][characterize][output]") {
+  Recording r;
+  r.source = "mem";
+  r.sensor = "s1";
+  r.quant_step_dps = 0.0;
+  r.channels = {{"x", {}}, {"y", {}}};
+  for (int k = 0; k < 2000; ++k) {
+    r.channels[0].rate_dps.push_back(0.1 * std::sin(0.7 * k) + 0.3);
+    r.channels[1].rate_dps.push_back(0.1 * std::cos(1.3 * k) - 0.2);
+    r.line.push_back(k + 1);
+  }
+  CharacterizeOptions o;
+  CHECK_THROWS_WITH(characterize(r, o), Catch::Contains("sample rate"));
+  o.rate_hz = 100.0;
+  const auto c = characterize(std::vector<Recording>{r}, o);
+  const std::string yaml = noise_yaml(c);
+  CHECK_THAT(yaml, Catch::Contains("measured_noise:"));
+  CHECK_THAT(yaml, Catch::Contains("name: \"s1\""));
+  CHECK_THAT(yaml, Catch::Contains("sigma_dps: ["));
+  CHECK_THAT(yaml, Catch::Contains("arw_deg_rt_h: ["));
+  CHECK_THAT(yaml, Catch::Contains("bias_dps: [0.3"));
+  const std::string csv = characterization_csv(c);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 3);  // header + 2 axes
+  CHECK_THAT(allan_csv(c), Catch::StartsWith("sensor,channel,estimator,tau_s"));
+  TempDir dir("h5out");
+  CHECK_NOTHROW(write_characterization_hdf5(dir.file("c.h5"), c));
+}
