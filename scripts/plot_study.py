@@ -70,7 +70,12 @@ def plot_sigma_vs_n(runs, out, study):
             mc[attr(g, "name")].append((n, sim.mean(), lo.mean(), hi.mean(),
                                         g["predicted_sigma"][()].mean(),
                                         g["white_only_sigma"][()].mean()))
-    if not analytic and not mc:
+    ns = set()
+    for k, _ in analytic.values():
+        ns.update(int(x) for x in k)
+    for pts in mc.values():
+        ns.update(p[0] for p in pts)
+    if len(ns) < 2:  # one array size: nothing to plot against N
         return
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for label, (k, s) in analytic.items():
@@ -118,6 +123,21 @@ def plot_sweeps(runs, out, study):
             ax.set_title(f"{study}/{name}: PI surface")
             ax.legend(loc="upper right", fontsize=8)
             save(fig, out, study, f"pi_surface_{name}")
+        elif len(keys) == 2 and all("simulated_sigma" in g for _, g in pts):
+            fig, ax = plt.subplots(figsize=(6.4, 4.4))
+            for v0 in sorted({p[0][keys[0]] for p in pts}):
+                sel = sorted((p[0][keys[1]], p[1]) for p in pts if p[0][keys[0]] == v0)
+                x = [v for v, _ in sel]
+                ax.plot(x, [g["simulated_sigma"][()].mean() for _, g in sel], "s-",
+                        label=f"{keys[0]} = {v0:g}: Monte Carlo")
+                ax.plot(x, [g["predicted_sigma"][()].mean() for _, g in sel], "k:", lw=0.8)
+            ax.set_xscale("log")
+            ax.set_xlabel(keys[1])
+            ax.set_ylabel("mean 1-sigma of the fused rate [deg/s]")
+            ax.set_title(f"{study}/{name} (dotted: white-noise + quantization prediction)")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=8)
+            save(fig, out, study, f"sweep_{name}")
         elif len(keys) == 1:
             x = np.array([p[0][keys[0]] for p in pts])
             fig, ax = plt.subplots(figsize=(6.4, 4.4))
@@ -225,19 +245,28 @@ def plot_geometry(runs, out, study, limit=3):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("hdf5", help="a study's results file (results/STUDY.h5)")
-    p.add_argument("--out", help="output directory (default: beside the HDF5 file)")
+    p.add_argument("hdf5", nargs="+", help="study results files (results/STUDY.h5); with several, "
+                   "also one combined 1-sigma-against-N figure")
+    p.add_argument("--out", help="output directory (default: beside the first HDF5 file)")
     a = p.parse_args(argv)
-    out = a.out or os.path.dirname(os.path.abspath(a.hdf5))
+    out = a.out or os.path.dirname(os.path.abspath(a.hdf5[0]))
     os.makedirs(out, exist_ok=True)
-    with h5py.File(a.hdf5, "r") as f:
-        study = attr(f, "study", os.path.splitext(os.path.basename(a.hdf5))[0])
+    files = [h5py.File(path, "r") for path in a.hdf5]
+    all_runs, names = [], []
+    for f, path in zip(files, a.hdf5):
+        study = attr(f, "study", os.path.splitext(os.path.basename(path))[0])
+        names.append(study)
         runs = [(rid, f["runs"][rid]) for rid in sorted(f["runs"])] if "runs" in f else []
+        all_runs += runs
         plot_sigma_vs_n(runs, out, study)
         plot_sweeps(runs, out, study)
         plot_histograms(runs, out, study)
         plot_allan(runs, out, study)
         plot_geometry(runs, out, study)
+    if len(files) > 1:
+        plot_sigma_vs_n(all_runs, out, "_and_".join(names))
+    for f in files:
+        f.close()
     return 0
 
 

@@ -6,7 +6,7 @@
 #   bash scripts/setup.sh test   # install what is missing, build, run the whole test suite
 #                                # (Release, warnings as errors) and the fast tests again
 #                                # under AddressSanitizer + UndefinedBehaviorSanitizer
-#   bash scripts/setup.sh deps | build | asan | bench
+#   bash scripts/setup.sh deps | build | asan | bench | figures
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -15,7 +15,7 @@ JOBS=$(nproc 2>/dev/null || echo 2)
 PACKAGES=(cmake make g++ pkg-config git
           libeigen3-dev libnlopt-cxx-dev libhdf5-dev libyaml-cpp-dev catch2
           librandom123-dev libcli11-dev nlohmann-json3-dev libfmt-dev libbenchmark-dev
-          python3-numpy python3-h5py python3-matplotlib)
+          python3-numpy python3-h5py python3-matplotlib libopenmpi-dev openmpi-bin)
 
 install_deps() {
   local missing=()
@@ -46,9 +46,26 @@ build_asan() {
   cmake --build build/asan -j"$JOBS"
 }
 
+BIN="$ROOT/build/release/studies/cli/gyroarray"
+
+# The flagship job: thesis Table 3 (exact search, tie report) and its realistic
+# Monte-Carlo companion (1-hour runs at 100 Hz, k = 1..12), with their figures.
 main_job() {
-  local bin="$ROOT/build/release/studies/cli/gyroarray"
-  "$bin" geometry --testbed
+  "$BIN" run studies/table3.yaml --out results --quiet
+  "$BIN" run studies/table3_mc.yaml --out results --quiet
+  /usr/bin/python3 scripts/plot_study.py results/table3.h5 results/table3_mc.h5 --out results
+}
+
+# Regenerates the README figures under results/figures/ (committed).
+figures() {
+  for s in table3 table3_mc planar_pair three_gyro_sine ma_window free_geometry fault_tolerant; do
+    "$BIN" run "studies/$s.yaml" --out results --quiet >/dev/null
+  done
+  mkdir -p results/figures
+  /usr/bin/python3 scripts/plot_study.py results/table3.h5 results/table3_mc.h5 --out results/figures
+  for s in planar_pair three_gyro_sine ma_window fault_tolerant; do
+    /usr/bin/python3 scripts/plot_study.py "results/$s.h5" --out results/figures
+  done
 }
 
 run_tests() {
@@ -68,5 +85,6 @@ case "$mode" in
   test)  install_deps; build_release; run_tests ;;
   asan)  install_deps; build_asan ;;
   bench) install_deps; build_release; bash scripts/bench.sh ;;
-  *) echo "usage: bash scripts/setup.sh [run|test|deps|build|asan|bench]" >&2; exit 2 ;;
+  figures) install_deps; build_release; figures ;;
+  *) echo "usage: bash scripts/setup.sh [run|test|deps|build|asan|bench|figures]" >&2; exit 2 ;;
 esac

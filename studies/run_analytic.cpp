@@ -1,6 +1,10 @@
 // Run kind `analytic`: the analytic covariance (H^T R^-1 H)^-1 of an array and its indices.
 #include <fmt/format.h>
 
+#include <limits>
+
+#include "geometry/errors.hpp"
+
 #include "studies/array_spec.hpp"
 #include "studies/report.hpp"
 #include "studies/run_kinds.hpp"
@@ -63,23 +67,39 @@ void put_array(Group& g, const geometry::SensorArray& array) {
 
 void register_analytic_kind() {
   register_run_kind("analytic", [](const YNode& run, const YNode& root, PreparedRun& pr) {
-    run.expect_keys({"kind", "name", "array", "reference_sigma_dps", "sweep"});
+    run.expect_keys({"kind", "name", "array", "reference_sigma_dps", "unobservable", "sweep"});
     geometry::AnalysisOptions opt;
     opt.reference_sigma_dps = run.non_negative("reference_sigma_dps", 0.0);
+    // unobservable: error (default) stops at validation; report records PI = +inf (for
+    // grids that cross singular geometries, such as EL1 = EL2 of a planar pair).
+    const bool report = run.get_choice("unobservable", {"error", "report"}, "error") == "report";
     const geometry::SensorArray array = parse_study_array(array_node(run, root));
-    const geometry::Analysis check = [&] {
-      try {
-        return geometry::analyze(array, opt);
-      } catch (const std::exception& e) {
-        array_node(run, root).fail(e.what());
-      }
-    }();
-    (void)check;
+    try {
+      (void)geometry::analyze(array, opt);
+    } catch (const UnobservableError& e) {
+      if (!report) array_node(run, root).fail(std::string(e.what()) + " (or set unobservable: report)");
+    } catch (const std::exception& e) {
+      array_node(run, root).fail(e.what());
+    }
     pr.cost = 1e-6;
     pr.execute = [array, opt](const RunContext&) {
       RunOutput out;
-      const geometry::Analysis a = geometry::analyze(array, opt);
       put_array(out.group, array);
+      geometry::Analysis a;
+      try {
+        a = geometry::analyze(array, opt);
+      } catch (const UnobservableError& e) {
+        const double inf = std::numeric_limits<double>::infinity();
+        out.group.datasets["trace_P"] = Dataset::scalar(inf, "(deg/s)^2", "PI = trace(P); +inf: unobservable");
+        out.group.datasets["mean_sigma"] = Dataset::scalar(inf, "deg/s");
+        out.group.attributes["unobservable"] = e.what();
+        out.summary = {{"sensors", std::to_string(array.sensor_count())},
+                       {"rows", std::to_string(array.rows())},
+                       {"trace_P_dps2", "inf"},
+                       {"mean_sigma_dps", "inf"}};
+        out.table = std::string("  unobservable: ") + e.what() + "\n";
+        return out;
+      }
       put_analysis(out.group, a);
       out.summary = {{"sensors", std::to_string(array.sensor_count())},
                      {"rows", std::to_string(array.rows())},

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "geometry/platform.hpp"
 #include "optim/continuous.hpp"
 #include "optim/search.hpp"
 #include "studies/array_spec.hpp"
@@ -18,7 +19,7 @@ void register_optimize_kind() {
     run.expect_keys({"kind", "name", "sweep", "n", "sensor", "sigma_dps", "sigmas_dps",
                      "dimension", "fixed", "objective", "weights", "faults", "algorithm",
                      "starts", "max_evaluations", "polish", "elevation_min_deg",
-                     "elevation_max_deg", "min_axis_angle_deg", "compare_platform"});
+                     "elevation_max_deg", "min_axis_angle_deg", "compare_platform", "compare_cone"});
     const long long n = run.required("n").as_int();
     if (n < 1 || n > 200) run["n"].fail("expected 1..200 free sensors");
     const std::string sensor = run.get_choice("sensor", {"single_axis", "triad"}, "single_axis");
@@ -84,9 +85,13 @@ void register_optimize_kind() {
       }
       cmp = std::make_shared<optim::SearchProblem>(parse_search_problem(YNode(spec, run.file(), run.path() + ".compare_platform")));
     }
+    const bool compare_cone = run.get_bool("compare_cone", false);
+    if (compare_cone && (sensor != "single_axis" || !gp.fixed.empty() ||
+                         gp.dimension == geometry::Dimension::kPlanar))
+      run["compare_cone"].fail("the cone comparison is for free single-axis sensors of a spatial array");
     pr.cost = static_cast<double>(oo.starts) * static_cast<double>(n);
     const std::size_t index = pr.index;
-    pr.execute = [gp, oo, cmp, n, index](const RunContext& ctx) {
+    pr.execute = [gp, oo, cmp, n, index, compare_cone, sig](const RunContext& ctx) {
       optim::OptimizeOptions o = oo;
       o.seed = ctx.seed * 0x9E3779B97F4A7C15ull + index;
       const optim::OptimizeResult r = optim::optimize_geometry(gp, o);
@@ -134,6 +139,24 @@ void register_optimize_kind() {
           return l;
         }();
       }
+      double cone_best = std::nan(""), cone_angle = std::nan("");
+      if (compare_cone) {
+        // Best cone of n axes (equally spaced in azimuth) over the half-angle, 0.05 deg grid.
+        for (int i = 1; i < 1800; ++i) {
+          const double alpha = 0.05 * i;
+          std::vector<geometry::Sensor> s;
+          for (const auto& ax : geometry::cone_axes(static_cast<int>(n), alpha))
+            s.push_back(geometry::single_axis_along(ax, sig(0)));
+          const double v = optim::array_objective(gp.objective, geometry::SensorArray(s));
+          if (std::isfinite(v) && !(v >= cone_best)) {
+            cone_best = v;
+            cone_angle = alpha;
+          }
+        }
+        g.datasets["cone_best_value"] = Dataset::scalar(cone_best, objective_units(gp.objective.kind),
+                                                        "best cone arrangement of n axes");
+        g.datasets["cone_best_half_angle"] = Dataset::scalar(cone_angle, "deg");
+      }
       out.summary = {{"n", std::to_string(n)},
                      {"objective", optim::to_string(gp.objective.kind)},
                      {"success", r.success ? "yes" : "no"},
@@ -142,13 +165,15 @@ void register_optimize_kind() {
                      {"bound", r.bound ? num(*r.bound) : ""},
                      {"gap_rel", r.gap_rel ? num(*r.gap_rel) : ""},
                      {"mean_sigma_dps", num(mean_sigma)},
-                     {"platform_best_value", cmp ? num(platform_best) : ""}};
+                     {"platform_best_value", cmp ? num(platform_best) : ""},
+                     {"cone_best_value", compare_cone ? num(cone_best) : ""}};
       out.table = fmt::format("  {} free {} ; objective {} ; {} ({} starts, {} evaluations, {:.2f} s)\n",
                               n, gp.free.front().kind == optim::FreeKind::kTriad ? "triads" : "single-axis sensors",
                               optim::to_string(gp.objective.kind), r.status, r.starts.size(), r.evaluations, r.seconds);
       out.table += fmt::format("  value {:.12g}", r.value);
       if (r.bound) out.table += fmt::format("   bound {:.12g}   gap {:.3g}", *r.bound, r.gap_rel ? *r.gap_rel : 0.0);
       if (cmp) out.table += fmt::format("   best platform set {:.12g}", platform_best);
+      if (compare_cone) out.table += fmt::format("   best cone {:.12g} (half-angle {:.2f} deg)", cone_best, cone_angle);
       out.table += "\n";
       for (std::size_t i = 0; i < r.az_el_deg.size(); ++i)
         out.table += fmt::format("    sensor {:>2}: az {:9.4f} deg  el {:9.4f} deg\n", i + 1, r.az_el_deg[i](0), r.az_el_deg[i](1));

@@ -211,11 +211,11 @@ RunOutput search_output(const optim::SearchPlan& plan, const optim::SearchSummar
   } else {
     for (const auto& r : sum.by_size)
       if (r.ties > 1)
-        tie_note += fmt::format("k={}: {} configurations tie with the optimum{}\n", r.size, r.ties,
+        tie_note += fmt::format("{}k={}: {} tie{}", tie_note.empty() ? "" : "; ", r.size, r.ties,
                                 r.all_tie ? " (all of them)" : "");
   }
   out.group.attributes["tie_report"] = tie_note;
-  if (!tie_note.empty()) out.table += "  ties: " + tie_note + "\n";
+  if (!tie_note.empty()) out.table += "  ties with the optimum: " + tie_note + "\n";
   out.summary = {{"description", sum.description},
                  {"objective", optim::to_string(sum.objective)},
                  {"configurations", std::to_string(sum.configurations)},

@@ -94,19 +94,30 @@ std::string utc_now_iso8601() {
   return buf;
 }
 
-Study load_study(const std::string& file, std::optional<std::uint64_t> seed_override) {
+Study load_study(const std::string& file, std::optional<std::uint64_t> seed_override,
+                 bool reduced) {
   std::ifstream in(file);
   if (!in) throw YamlError(file, 0, 0, "", "cannot open the study file for reading");
   std::stringstream text;
   text << in.rdbuf();
-  return load_study_text(text.str(), file, seed_override);
+  return load_study_text(text.str(), file, seed_override, reduced);
 }
 
 Study load_study_text(const std::string& text, const std::string& name,
-                      std::optional<std::uint64_t> seed_override) {
+                      std::optional<std::uint64_t> seed_override, bool reduced) {
   register_builtin_run_kinds();
-  const YNode root = YNode::load_string(text, name);
-  root.expect_keys({"study", "description", "seed", "array", "runs"});
+  const YNode raw_root = YNode::load_string(text, name);
+  raw_root.expect_keys({"study", "description", "seed", "array", "runs", "reduced"});
+  auto base = std::make_shared<Overrides>();
+  if (reduced && raw_root.has("reduced")) {
+    const YNode red = raw_root["reduced"];
+    if (!red.is_map()) red.fail("expected a map of full key path -> value");
+    for (const std::string& key : red.keys()) {
+      if (!red[key].is_scalar()) red[key].fail("expected a single value");
+      (*base)[key] = red[key].as_string();
+    }
+  }
+  const YNode root = raw_root.with_overrides(base);
   Study study;
   study.file = name;
   study.name = root.required("study").as_string();
@@ -152,7 +163,7 @@ Study load_study_text(const std::string& text, const std::string& name,
       if (points > 1000000) run["sweep"].fail("more than 1e6 sweep points");
     }
     for (std::size_t p = 0; p < points; ++p) {
-      auto ov = std::make_shared<Overrides>();
+      auto ov = std::make_shared<Overrides>(*base);
       PreparedRun pr;
       std::size_t rem = p;
       std::vector<std::size_t> idx(axes.size());
@@ -168,6 +179,7 @@ Study load_study_text(const std::string& text, const std::string& name,
       const YNode run_v = run.with_overrides(ov);
       const YNode root_v = root.with_overrides(ov);
       pr.index = study.runs.size();
+      pr.first_of_run = p == 0;
       pr.name = rname;
       pr.kind = kind;
       pr.id = fmt::format("{:04d}_{}", pr.index, rname);
@@ -214,8 +226,8 @@ void stamp_run(Group& g, const PreparedRun& pr, const RunOutput& out) {
   g.attributes["kind"] = pr.kind;
   g.attributes["name"] = pr.name;
   g.attributes["index"] = std::to_string(pr.index);
-  g.texts["run_yaml"] = pr.resolved_yaml;
-  g.texts["table"] = out.table;
+  // The run's YAML once per run (its sweep points differ only in the sweep attributes).
+  if (pr.sweep.empty() || pr.first_of_run) g.texts["run_yaml"] = pr.resolved_yaml;
   std::vector<std::string> cols, vals;
   for (const auto& [k, v] : out.summary) {
     cols.push_back(k);
@@ -330,8 +342,12 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
     }
   }
 
+  // Checkpoints rewrite the whole partial file; keep them below ~10 % of the run time.
+  double checkpoint_cost_s = 0.0;
   auto checkpoint = [&] {
+    const auto c0 = std::chrono::steady_clock::now();
     write_hdf5_atomic(sum.partial_path, study_results(study, outputs, started, "", false));
+    checkpoint_cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
   };
   auto last_checkpoint = std::chrono::steady_clock::now();
   std::size_t finished = sum.reused;
@@ -356,7 +372,8 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
     if (options.on_run_done) options.on_run_done(finished, sum.total, study.runs[i].id);
     const auto now = std::chrono::steady_clock::now();
     if (finished < sum.total &&
-        std::chrono::duration<double>(now - last_checkpoint).count() >= options.checkpoint_interval_s) {
+        std::chrono::duration<double>(now - last_checkpoint).count() >=
+            std::max(options.checkpoint_interval_s, 10.0 * checkpoint_cost_s)) {
       checkpoint();
       last_checkpoint = now;
     }
@@ -385,9 +402,69 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
   std::error_code ec;
   fs::remove(sum.partial_path, ec);
   sum.complete = true;
-  for (const auto& o : outputs) sum.tables.push_back(o.table);
+  for (const auto& o : outputs) {
+    sum.tables.push_back(o.table);
+    sum.summaries.push_back(o.summary);
+  }
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;
+}
+
+std::string study_report(const Study& study, const StudyRunSummary& s) {
+  std::string text;
+  std::map<std::string, std::vector<std::size_t>> points;
+  for (std::size_t i = 0; i < study.runs.size() && i < s.tables.size(); ++i)
+    points[study.runs[i].name].push_back(i);
+  std::string compact_header_for;
+  std::vector<std::string> shown;
+  for (std::size_t i = 0; i < study.runs.size() && i < s.tables.size(); ++i) {
+    const PreparedRun& r = study.runs[i];
+    const std::vector<std::size_t>& mine = points[r.name];
+    std::string sw;
+    for (const auto& [k, v] : r.sweep) sw += fmt::format(" {}={}", k, format_value(v));
+    if (mine.size() <= 8) {
+      text += fmt::format("\n== {} ({}){}\n{}", r.id, r.kind, sw,
+                          s.tables[i].empty() ? "  (reused from the partial file)\n" : s.tables[i]);
+      continue;
+    }
+    auto value_of = [&](std::size_t point, const std::string& col) {
+      for (const auto& [k, v] : s.summaries[point])
+        if (k == col) return v;
+      return std::string();
+    };
+    if (compact_header_for != r.name) {
+      compact_header_for = r.name;
+      // Show the (at most four) summary columns that vary between the sweep points.
+      shown.clear();
+      static const std::vector<std::string> preferred = {
+          "trace_P_dps2", "mean_sigma_dps", "white_only_mean_sigma_dps", "predicted_mean_sigma_dps",
+          "simulated_mean_sigma_dps", "value", "bound", "gap_rel", "platform_best_value",
+          "cone_best_value", "best_value_at_max_k"};
+      std::vector<std::string> varying;
+      for (const auto& [col, v0] : s.summaries[mine.back()]) {
+        bool varies = false;
+        for (std::size_t p : mine) varies |= value_of(p, col) != v0;
+        if (varies) varying.push_back(col);
+      }
+      for (const auto& c : preferred)
+        if (std::find(varying.begin(), varying.end(), c) != varying.end() && shown.size() < 4) shown.push_back(c);
+      for (const auto& c : varying)
+        if (std::find(shown.begin(), shown.end(), c) == shown.end() && shown.size() < 4) shown.push_back(c);
+      text += fmt::format("\n== {} ({}): {} sweep points, one row each (all columns in the CSV)\n",
+                          r.name, r.kind, mine.size());
+      for (std::size_t k = 0; k < r.sweep.size(); ++k)
+        text += fmt::format("  s{} = {}\n", k + 1, r.sweep[k].first);
+      text += fmt::format("  {:>5}", "index");
+      for (std::size_t k = 0; k < r.sweep.size(); ++k) text += fmt::format(" {:>10}", fmt::format("s{}", k + 1));
+      for (const auto& c : shown) text += fmt::format(" {:>26.26}", c);
+      text += "\n";
+    }
+    text += fmt::format("  {:>5}", r.index);
+    for (const auto& [k, v] : r.sweep) text += fmt::format(" {:>10}", format_value(v));
+    for (const auto& c : shown) text += fmt::format(" {:>26.26}", value_of(i, c));
+    text += "\n";
+  }
+  return text;
 }
 
 }  // namespace gyroarray::studies

@@ -41,6 +41,7 @@ struct PreparedRun {
   std::string kind;             ///< analytic | monte_carlo | exhaustive_search | optimize
   std::vector<std::pair<std::string, double>> sweep;  ///< swept key path -> value
   std::string resolved_yaml;    ///< the run's YAML after sweep substitution
+  bool first_of_run = true;     ///< the first sweep point of its run
   double cost = 1.0;            ///< relative work estimate (for load balancing)
   std::function<RunOutput(const RunContext&)> execute;
   /// Optional split of this run point into `units` independent work units (trial
@@ -75,9 +76,12 @@ void register_builtin_run_kinds();
 
 /// Loads and validates a study (every sweep point parsed). `seed_override` replaces the
 /// study's seed. Throws YamlError / InvalidInput with file:line:col and key path.
-Study load_study(const std::string& file, std::optional<std::uint64_t> seed_override = {});
+/// With `reduced`, the study's `reduced:` map (full key path -> value, e.g.
+/// `runs[1].trials: 4`) is applied first: the quick form of a study that CI runs.
+Study load_study(const std::string& file, std::optional<std::uint64_t> seed_override = {},
+                 bool reduced = false);
 Study load_study_text(const std::string& text, const std::string& name,
-                      std::optional<std::uint64_t> seed_override = {});
+                      std::optional<std::uint64_t> seed_override = {}, bool reduced = false);
 
 /// Executes pending run points and reports each finished one through `done(index,
 /// output)` (called on the calling thread, in any order). The default executor runs them
@@ -109,7 +113,13 @@ struct StudyRunSummary {
   bool complete = false;
   double seconds = 0.0;
   std::vector<std::string> tables;  ///< readable table per run, in index order
+  /// CSV summary columns per run point, in index order.
+  std::vector<std::vector<std::pair<std::string, std::string>>> summaries;
 };
+
+/// The readable report of a finished study: each run point's table, except that a run
+/// with many sweep points is shown as one compact row per point.
+std::string study_report(const Study& study, const StudyRunSummary& summary);
 
 /// Runs every point of the study in index order (skipping those found in a matching
 /// partial file), checkpointing to out_dir/<study>.h5.partial, and on completion writes

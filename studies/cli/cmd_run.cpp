@@ -12,6 +12,9 @@
 #include "studies/cli/cli_util.hpp"
 #include "studies/cli/commands.hpp"
 #include "studies/study.hpp"
+#ifdef GYROARRAY_WITH_MPI
+#include "studies/mpi/mpi_runner.hpp"
+#endif
 
 namespace gyroarray::cli {
 namespace {
@@ -29,6 +32,7 @@ struct RunArgs {
   bool dry_run = false;
   bool json = false;
   bool quiet = false;
+  bool reduced = false;
 };
 
 class ProgressBar {
@@ -58,10 +62,18 @@ class ProgressBar {
   std::chrono::steady_clock::time_point last_{};
 };
 
-void run_command(const RunArgs& a) {
+// How the MPI path (run_command_mpi) plugs into the plain one; empty without MPI.
+struct RunHooks {
+  std::function<studies::Study()> load;                           ///< replaces load_study
+  std::function<void(studies::StudyRunOptions&)> configure;       ///< sets the executor
+  std::function<void(const studies::StudyRunSummary&)> after_run; ///< reports failures
+};
+
+void run_command(const RunArgs& a, const RunHooks& hooks = {}) {
   std::optional<std::uint64_t> seed;
   if (a.seed >= 0) seed = static_cast<std::uint64_t>(a.seed);
-  const studies::Study study = studies::load_study(a.file, seed);  // validates everything
+  const studies::Study study =
+      hooks.load ? hooks.load() : studies::load_study(a.file, seed, a.reduced);  // validates everything
   if (a.dry_run) {
     std::string text = fmt::format("study '{}' ({}): {} run points, seed {}\n", study.name, a.file,
                                    study.runs.size(), study.seed);
@@ -90,10 +102,12 @@ void run_command(const RunArgs& a) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   opt.stop_requested = [] { return g_stop.load(); };
+  if (hooks.configure) hooks.configure(opt);
   const studies::StudyRunSummary s = studies::run_study(study, opt);
   bar.finish();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  if (hooks.after_run) hooks.after_run(s);
   if (!s.complete) {
     std::fprintf(stderr,
                  "gyroarray: interrupted after %zu of %zu run points; finished runs kept in %s; "
@@ -110,12 +124,7 @@ void run_command(const RunArgs& a) {
   } else {
     std::string text = fmt::format("study '{}': {} run points ({} run, {} reused from a partial file) in {:.2f} s\n",
                                    study.name, s.total, s.executed, s.reused, s.seconds);
-    for (std::size_t i = 0; i < study.runs.size(); ++i) {
-      const auto& r = study.runs[i];
-      std::string sw;
-      for (const auto& [k, v] : r.sweep) sw += fmt::format(" {}={}", k, v);
-      text += fmt::format("\n== {} ({}){}\n{}", r.id, r.kind, sw, s.tables[i]);
-    }
+    text += studies::study_report(study, s);
     text += fmt::format("\nwrote {}\nwrote {}\n", s.hdf5_path, s.csv_path);
     print(text);
   }
@@ -126,6 +135,80 @@ void run_command(const RunArgs& a) {
       throw std::runtime_error("--plot: the plotting script failed: " + cmd);
   }
 }
+
+#ifdef GYROARRAY_WITH_MPI
+// Under mpirun/srun (docs/mpi.md): every rank loads the study; ranks >= 1 run the work
+// units rank 0 hands out; rank 0 runs the study through the MPI executor, writes the
+// files and reports exactly as the plain path does.
+void run_command_mpi(const RunArgs& a) {
+  studies::mpi::Session session;
+  std::optional<std::uint64_t> seed;
+  if (a.seed >= 0) seed = static_cast<std::uint64_t>(a.seed);
+  if (session.rank() != 0) {
+    std::optional<studies::Study> study;
+    std::string error;
+    try {
+      study = studies::load_study(a.file, seed, a.reduced);
+    } catch (const std::exception& e) {
+      error = e.what();  // rank 0 reports it, naming this rank
+    }
+    studies::mpi::serve_work_units(session, study ? &*study : nullptr, error, a.threads);
+    return;
+  }
+  studies::mpi::CoordinatorOptions co;
+  co.threads = a.threads;
+  studies::mpi::Coordinator coordinator(session, co);
+  bool shut_down = false;
+  auto shutdown = [&] {
+    if (shut_down) return;
+    shut_down = true;
+    if (!coordinator.shutdown()) {
+      std::fprintf(stderr, "gyroarray: error: some MPI ranks did not stop in time; aborting them\n");
+      session.abort(1);
+    }
+  };
+  const bool lines = !a.quiet && !stderr_is_terminal();  // mpirun pipes stderr: no bar
+  RunHooks hooks;
+  hooks.load = [&] {
+    try {
+      return studies::load_study(a.file, seed, a.reduced);
+    } catch (...) {
+      shutdown();
+      throw;
+    }
+  };
+  hooks.configure = [&](studies::StudyRunOptions& opt) {
+    coordinator.set_on_progress(opt.on_progress);
+    opt.executor = coordinator.executor();
+    if (lines) {
+      auto bar_done = opt.on_run_done;
+      const int ranks = session.size();
+      opt.on_run_done = [bar_done, ranks](std::size_t done, std::size_t total, const std::string& id) {
+        std::fprintf(stderr, "gyroarray: [%zu/%zu] %s done (%d MPI ranks)\n", done, total,
+                     id.c_str(), ranks);
+        if (bar_done) bar_done(done, total, id);
+      };
+    }
+  };
+  hooks.after_run = [&](const studies::StudyRunSummary& s) {
+    shutdown();
+    if (const auto& f = coordinator.failure()) {
+      throw std::runtime_error(fmt::format(
+          "{}; the run stopped after {} of {} run points; finished runs kept in {}; fix the "
+          "cause and run the same command again to resume",
+          f->describe(), s.reused + s.executed, s.total, s.partial_path));
+    }
+    if (!s.complete) session.finalize();  // the interrupted path exits right after
+  };
+  try {
+    run_command(a, hooks);
+  } catch (...) {
+    shutdown();
+    throw;
+  }
+  shutdown();
+}
+#endif
 
 }  // namespace
 
@@ -149,7 +232,14 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--dry-run", a->dry_run, "validate and list run points, run nothing");
   cmd->add_flag("--json", a->json, "print a JSON summary instead of tables");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
-  cmd->callback([a] { run_command(*a); });
+  cmd->add_flag("--reduced", a->reduced,
+                "apply the study's 'reduced:' overrides (fewer trials, shorter runs; CI uses it)");
+  cmd->callback([a] {
+#ifdef GYROARRAY_WITH_MPI
+    if (studies::mpi::launched_by_mpi_launcher()) return run_command_mpi(*a);
+#endif
+    run_command(*a);
+  });
 }
 
 }  // namespace gyroarray::cli
