@@ -5,12 +5,7 @@
 
 #include "geometry/errors.hpp"
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
-    !defined(GYROARRAY_NO_TARGET_CLONES)
-#define GYROARRAY_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#else
-#define GYROARRAY_CLONES
-#endif
+#include "sim/detail/target_clones.hpp"
 
 namespace gyroarray::sim {
 

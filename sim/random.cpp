@@ -11,12 +11,7 @@
 // The block generator is compiled twice (AVX2 and portable) and picked at load time.
 // Both produce the same bits: integer arithmetic, and float +, -, *, sqrt without
 // contraction (sim is compiled with -ffp-contract=off).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
-    !defined(GYROARRAY_NO_TARGET_CLONES)
-#define GYROARRAY_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#else
-#define GYROARRAY_CLONES
-#endif
+#include "sim/detail/target_clones.hpp"
 
 namespace gyroarray::sim {
 namespace {

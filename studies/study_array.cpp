@@ -12,10 +12,39 @@ YNode array_node(const YNode& run, const YNode& study_root) {
   return a;
 }
 
+void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors) {
+  std::string path = file_node.as_string();
+  if (!path.empty() && path[0] != '/') {
+    const auto slash = file_node.file().find_last_of('/');
+    if (slash != std::string::npos) path = file_node.file().substr(0, slash + 1) + path;
+  }
+  const YNode doc = [&] {
+    try {
+      return YNode::load_file(path);
+    } catch (const YamlError& e) {
+      file_node.fail(std::string("measured noise file: ") + e.what());
+    }
+  }();
+  const YNode list = doc.required("measured_noise").required("sensors");
+  if (list.size() < sensors.size())
+    file_node.fail("the file has " + std::to_string(list.size()) + " sensors, the array " +
+                   std::to_string(sensors.size()));
+  for (std::size_t i = 0; i < sensors.size(); ++i) {
+    const std::vector<double> sig = list.at(i).required("sigma_dps").as_doubles();
+    if (static_cast<int>(sig.size()) != sensors[i].axis_count())
+      list.at(i)["sigma_dps"].fail("expected " + std::to_string(sensors[i].axis_count()) +
+                                   " values (one per axis of sensor " + std::to_string(i + 1) + ")");
+    for (std::size_t a = 0; a < sig.size(); ++a) {
+      if (!(sig[a] > 0)) list.at(i)["sigma_dps"].fail("expected sigma_dps > 0 deg/s");
+      sensors[i].axes[a].sigma_dps = sig[a];
+    }
+  }
+}
+
 geometry::SensorArray parse_study_array(const YNode& node) {
   if (node.has("sensors")) return parse_array(node);
   node.expect_keys({"platform", "faces", "count", "positions", "sensor", "sigma_dps",
-                    "reference_face", "reference_position"});
+                    "reference_face", "reference_position", "measured_noise"});
   const std::string pname = node.get_string("platform", "icosahedron");
   const geometry::Platform platform = [&] {
     try {
@@ -71,6 +100,7 @@ geometry::SensorArray parse_study_array(const YNode& node) {
         sensors.push_back(geometry::triad_on_face(platform, faces[i], pos, sig, rf, rp, name));
       }
     }
+    if (node.has("measured_noise")) apply_measured_noise(node["measured_noise"], sensors);
     return geometry::SensorArray(sensors);
   } catch (const YamlError&) {
     throw;

@@ -10,6 +10,8 @@
 //     sensor: triad         # triad | single_axis (along the face normal)
 //     sigma_dps: 0.04       # or [sx, sy, sz] for triads
 //     reference_face: 1
+//     measured_noise: noise.yaml  # per-axis sigma_dps of sensor i from `gyroarray
+//                                 # characterize --yaml` (docs/recorded.md), in order
 
 #include "geometry/array.hpp"
 #include "studies/yaml_util.hpp"
@@ -19,5 +21,8 @@ namespace gyroarray::studies {
 /// The run's own `array`, else the study's.
 YNode array_node(const YNode& run, const YNode& study_root);
 geometry::SensorArray parse_study_array(const YNode& node);
+/// Sets each sensor's per-axis sigma from a measured-noise YAML file (path relative to
+/// the study file), sensor i from the file's i-th sensor.
+void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors);
 
 }  // namespace gyroarray::studies

@@ -16,11 +16,13 @@
 #include "studies/array_spec.hpp"
 #include "studies/cli/cli_util.hpp"
 #include "studies/cli/commands.hpp"
+#include "studies/search_spec.hpp"
 
 namespace gyroarray::cli {
 namespace {
 
 struct SearchArgs {
+  std::string config;
   std::string platform = "icosahedron";
   int min_k = 1;
   int max_k = 12;
@@ -149,6 +151,20 @@ void run_search(const SearchArgs& a) {
   options.tie_tolerance_rel = a.tie_tolerance;
   options.threads = a.threads;
   options.use_symmetry = !a.no_symmetry;
+  if (!a.config.empty()) {
+    // The same keys as a study's exhaustive_search run (docs/studies.md); flags other
+    // than --threads, --json and --out-dir are ignored.
+    const studies::YNode node = studies::YNode::load_file(a.config);
+    node.expect_keys({"platform", "sensor", "sigma_dps", "positions", "mapping", "min_k", "max_k",
+                      "objective", "weights", "faults", "tie_tolerance_rel", "symmetry",
+                      "reference_face", "reference_position"});
+    problem = studies::parse_search_problem(node);
+    objective = studies::parse_objective(node);
+    options.min_size = static_cast<int>(node.get_int("min_k", 1));
+    options.max_size = static_cast<int>(node.get_int("max_k", a.max_k));
+    options.tie_tolerance_rel = node.non_negative("tie_tolerance_rel", options.tie_tolerance_rel);
+    options.use_symmetry = node.get_bool("symmetry", true);
+  }
   const bool tty = stderr_is_terminal() && !a.json;
   auto last = std::chrono::steady_clock::now();
   const auto start = last;
@@ -314,6 +330,10 @@ void add_search_command(CLI::App& app) {
                   "write the optimum of every k as DIR/best_k<k>.yaml (sensor-array YAML)")
       ->check(CLI::ExistingDirectory);
   cmd->add_flag("--json", args->json, "print JSON instead of tables");
+  cmd->add_option("--config", args->config,
+                  "YAML file with the search (keys of a study's exhaustive_search run, "
+                  "docs/studies.md); replaces the problem flags")
+      ->check(CLI::ExistingFile);
   cmd->callback([args] { run_search(*args); });
 }
 

@@ -26,6 +26,16 @@ int main(int argc, char** argv) {
   gyroarray::cli::add_search_command(app);
   gyroarray::cli::add_optimize_command(app);
   gyroarray::cli::add_recorded_commands(app);
+  // Keep `gyroarray --help` to one line per command: examples written into a
+  // subcommand's description move to its own --help footer.
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    const std::string d = sub->get_description();
+    const auto at = d.find("\nExamples:");
+    if (at == std::string::npos) continue;
+    const std::string existing = sub->get_footer();
+    sub->description(d.substr(0, at));
+    sub->footer(d.substr(at + 1) + (existing.empty() ? "" : "\n" + existing));
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

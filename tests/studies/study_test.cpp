@@ -175,3 +175,43 @@ TEST_CASE("study: run_study writes HDF5 + CSV and resumes from a partial file",
   while (std::getline(csv, line)) ++rows;
   CHECK(rows == 8);
 }
+
+TEST_CASE("study: an array can load its noise from a characterisation YAML",
+          "[studies][study]") {
+  TempDir tmp;
+  {
+    std::ofstream f(tmp.path / "noise.yaml");
+    f << "measured_noise:\n  sensors:\n"
+         "    - {name: a, sigma_dps: [0.01, 0.02, 0.03]}\n"
+         "    - {name: b, sigma_dps: [0.04, 0.05, 0.06]}\n";
+  }
+  const std::string study = "study: m\narray: {platform: icosahedron, faces: [1, 2], measured_noise: noise.yaml}\n"
+                            "runs: [{kind: analytic}]\n";
+  {
+    std::ofstream f(tmp.path / "m.yaml");
+    f << study;
+  }
+  const Study s = load_study((tmp.path / "m.yaml").string());
+  StudyRunOptions opt;
+  opt.out_dir = tmp.path.string();
+  const StudyRunSummary sum = run_study(s, opt);
+  const Group res = read_hdf5(sum.hdf5_path);
+  const auto& R = res.groups.at("runs").groups.at("0000_analytic1").datasets.at("R").data;
+  CHECK(R[0] == Approx(0.01 * 0.01));
+  CHECK(R[5 * 6 + 5] == Approx(0.06 * 0.06));
+  // Too few sensors in the file is an error at the key.
+  {
+    std::ofstream f(tmp.path / "m3.yaml");
+    f << "study: m\narray: {platform: icosahedron, faces: [1, 2, 3], measured_noise: noise.yaml}\nruns: [{kind: analytic}]\n";
+  }
+  CHECK_THROWS_WITH(load_study((tmp.path / "m3.yaml").string()),
+                    Catch::Contains("array.measured_noise: the file has 2 sensors, the array 3"));
+}
+
+TEST_CASE("study: a missing referenced file is reported at its key", "[studies][schema]") {
+  const std::string text =
+      "study: x\narray: {platform: icosahedron, count: 1}\nruns:\n"
+      "  - kind: monte_carlo\n    motion: {kind: series, file: /nonexistent/rates.csv}\n";
+  CHECK_THAT(message_of(text), Catch::StartsWith("s.yaml:5:34: runs[0].motion.file: ") &&
+                                   Catch::Contains("/nonexistent/rates.csv"));
+}
