@@ -61,3 +61,14 @@ if(GYROARRAY_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)
   gyroarray_require(benchmark_FOUND "Google Benchmark" libbenchmark-dev)
 endif()
+
+# MPI (optional, docs/mpi.md): `mpirun -np P gyroarray run STUDY.yaml` spreads a study
+# over P ranks. On by default when found (Debian: libopenmpi-dev openmpi-bin);
+# -DGYROARRAY_MPI=OFF builds without it.
+set(MPI_CXX_SKIP_MPICXX TRUE)  # the C API only; no deprecated C++ bindings
+find_package(MPI QUIET COMPONENTS CXX)
+option(GYROARRAY_MPI "Build the MPI executor for 'gyroarray run' (needs MPI)" ${MPI_CXX_FOUND})
+if(GYROARRAY_MPI)
+  gyroarray_require(MPI_CXX_FOUND "MPI for C++ (or configure with -DGYROARRAY_MPI=OFF)"
+                    "libopenmpi-dev openmpi-bin")
+endif()

@@ -43,7 +43,11 @@ build_release() {
 build_asan() {
   cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
     -DGYROARRAY_SANITIZE=ON -DGYROARRAY_WERROR=ON -DGYROARRAY_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build build/asan -j"$JOBS"
+  # Only the executables of the fast tests (the sanitizer run needs nothing else).
+  local targets
+  targets=$(ctest --test-dir build/asan -N -L fast | awk '/Test +#/ {print $3}' | sort -u)
+  # shellcheck disable=SC2086
+  cmake --build build/asan -j"$JOBS" --target $targets
 }
 
 BIN="$ROOT/build/release/studies/cli/gyroarray"

@@ -26,6 +26,18 @@ class MomentAccumulator {
   double m3() const { return m3_; }
   double m4() const { return m4_; }
 
+  /// An accumulator holding exactly this state (restores a serialized one, sim/serialize.hpp).
+  static MomentAccumulator from_state(std::uint64_t n, double mean, double m2, double m3,
+                                      double m4) {
+    MomentAccumulator a;
+    a.n_ = n;
+    a.mean_ = mean;
+    a.m2_ = m2;
+    a.m3_ = m3;
+    a.m4_ = m4;
+    return a;
+  }
+
  private:
   std::uint64_t n_ = 0;
   double mean_ = 0.0, m2_ = 0.0, m3_ = 0.0, m4_ = 0.0;

@@ -99,6 +99,8 @@ class TrialSet {
   /// The canonical fold (see the file comment). Throws InvalidInput if empty.
   TrialStats fold() const;
   const std::vector<TimeSeries>& series() const { return series_; }
+  /// Replaces the recorded time series (restores a serialized set, sim/serialize.hpp).
+  void set_series(std::vector<TimeSeries> series) { series_ = std::move(series); }
 
   struct Entry {
     std::int64_t first_trial = 0, count = 0;

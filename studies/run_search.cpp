@@ -192,7 +192,6 @@ RunOutput search_output(const optim::SearchPlan& plan, const optim::SearchSummar
   out.group.attributes["objective"] = optim::to_string(sum.objective);
   out.group.attributes["symmetry_order"] = std::to_string(sum.symmetry_order);
   out.group.datasets["configurations"] = Dataset::scalar(static_cast<double>(sum.configurations), "1");
-  out.group.datasets["search_seconds"] = Dataset::scalar(sum.seconds, "s");
   if (!sum.by_size.empty() && std::isfinite(sum.by_size.back().best.value)) {
     const geometry::SensorArray a = optim::configuration_array(problem, sum.by_size.back().best);
     std::vector<double> h;
@@ -220,8 +219,7 @@ RunOutput search_output(const optim::SearchPlan& plan, const optim::SearchSummar
                  {"objective", optim::to_string(sum.objective)},
                  {"configurations", std::to_string(sum.configurations)},
                  {"all_tie", sum.all_tie() ? "yes" : "no"},
-                 {"symmetry_order", std::to_string(sum.symmetry_order)},
-                 {"search_seconds", num(sum.seconds)}};
+                 {"symmetry_order", std::to_string(sum.symmetry_order)}};
   if (!sum.by_size.empty()) {
     out.summary.emplace_back("max_k", std::to_string(sum.by_size.back().size));
     out.summary.emplace_back("best_value_at_max_k", num(sum.by_size.back().best.value));

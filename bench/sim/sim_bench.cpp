@@ -35,6 +35,9 @@ sim::SimOptions pipeline_options(std::int64_t trials, int threads) {
   o.quantization = sim::Quantization::kRound;
   o.bias_method = sim::BiasMethod::kMovingAverageCausal;
   o.window = 101;
+  // One trial per reduction chunk, so that 2 * threads trials keep every thread busy
+  // (OpenMP shares out chunks; with the default 16 the 2-thread case ran on one core).
+  o.trials_per_chunk = 1;
   return o;
 }
 

@@ -1,0 +1,30 @@
+# tests/mpi/: the split hooks and exact serialization (always; label fast), and, with
+# GYROARRAY_MPI, `gyroarray run` under mpirun for P = 1, 2, 3 compared bit for bit with a
+# plain run, plus a fault and a resume test (label mpi; docs/mpi.md).
+gyroarray_add_tests(split_tests SOURCES split_test.cpp DEPS gyroarray::studies)
+
+if(GYROARRAY_MPI)
+  add_executable(gyroarray_compare_results compare_results.cpp)
+  target_link_libraries(gyroarray_compare_results PRIVATE gyroarray::studies gyroarray_warnings)
+
+  # Always allow oversubscription and root (CI: 2 cores, root; OpenMPI 4.1).
+  set(GYROARRAY_MPIEXEC_ARGS --oversubscribe --allow-run-as-root)
+  if(MPIEXEC_PREFLAGS)
+    list(APPEND GYROARRAY_MPIEXEC_ARGS ${MPIEXEC_PREFLAGS})
+  endif()
+  set(driver ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh)
+  string(JOIN " " mpiexec_args ${GYROARRAY_MPIEXEC_ARGS})
+  set(common ${MPIEXEC_EXECUTABLE} "${mpiexec_args}" $<TARGET_FILE:gyroarray>
+             $<TARGET_FILE:gyroarray_compare_results> ${CMAKE_CURRENT_SOURCE_DIR}/mpi_study.yaml
+             ${CMAKE_CURRENT_BINARY_DIR}/out)
+  add_test(NAME mpi_reference COMMAND bash ${driver} reference ${common})
+  set_tests_properties(mpi_reference PROPERTIES LABELS mpi FIXTURES_SETUP mpi_reference TIMEOUT 60)
+  foreach(np 1 2 3)
+    add_test(NAME mpi_identical_np${np} COMMAND bash ${driver} identical ${common} ${np})
+    set_tests_properties(mpi_identical_np${np} PROPERTIES LABELS mpi FIXTURES_REQUIRED mpi_reference
+                         TIMEOUT 60 RESOURCE_LOCK mpi_cores)
+  endforeach()
+  add_test(NAME mpi_fault_and_resume COMMAND bash ${driver} fault ${common} 2)
+  set_tests_properties(mpi_fault_and_resume PROPERTIES LABELS mpi FIXTURES_REQUIRED mpi_reference
+                       TIMEOUT 60 RESOURCE_LOCK mpi_cores)
+endif()
