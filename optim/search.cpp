@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <type_traits>
 #include <limits>
 #include <numeric>
 #include <utility>
@@ -1129,6 +1131,150 @@ SearchProblem mapped_triads(const geometry::Platform& platform, const std::vecto
     p.sites.push_back(std::move(s));
   }
   fill_symmetry(p, platform, reference_face, reference_position);
+  return p;
+}
+
+// ---- exact wire format of a SearchPartial (MPI work units; docs/mpi.md) -------------
+namespace {
+
+class Bytes {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable<T>::value, "raw bytes only");
+    const char* p = reinterpret_cast<const char*>(&v);
+    out.append(p, sizeof v);
+  }
+  std::string out;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& s) : s_(s) {}
+  template <class T>
+  T get() {
+    if (pos_ + sizeof(T) > s_.size()) throw InvalidInput("search partial: truncated data");
+    T v;
+    std::memcpy(&v, s_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return v;
+  }
+  bool done() const { return pos_ == s_.size(); }
+
+ private:
+  const std::string& s_;
+  std::size_t pos_ = 0;
+};
+
+constexpr std::uint64_t kPartialMagic = 0x47594f5053505431ull;  // "GYOPSPT1"
+
+void put_ints(Bytes& b, const std::vector<int>& v) {
+  b.put<std::uint64_t>(v.size());
+  for (int x : v) b.put<std::int32_t>(x);
+}
+std::vector<int> get_ints(Reader& r) {
+  const auto n = r.get<std::uint64_t>();
+  if (n > (1u << 20)) throw InvalidInput("search partial: corrupt list length");
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (auto& x : v) x = r.get<std::int32_t>();
+  return v;
+}
+
+}  // namespace
+
+std::string serialize_partial(const SearchPartial& p) {
+  Bytes b;
+  b.put(kPartialMagic);
+  b.put<std::uint64_t>(p.unit_begin);
+  b.put<std::uint64_t>(p.unit_end);
+  b.put<std::uint64_t>(p.by_size.size());
+  for (std::size_t k = 0; k < p.by_size.size(); ++k) {
+    const detail::Accumulator& a = *p.by_size[k];
+    b.put(a.tol);
+    b.put(a.visits);
+    b.put(a.count);
+    b.put(a.singular);
+    b.put(a.min);
+    put_ints(b, a.best);
+    b.put(a.max);
+    put_ints(b, a.worst);
+    b.put(a.threshold);
+    b.put<std::uint64_t>(a.window.size());
+    for (const auto& e : a.window) {
+      b.put(e.first);
+      b.put(e.second);
+    }
+    b.put<std::uint8_t>(a.overflow ? 1 : 0);
+    b.put(a.unit_sum);
+    // Histogram: sparse, (page, slot, count) for every non-zero slot.
+    std::uint64_t nonzero = 0;
+    for (const auto& page : a.hist.pages)
+      if (page)
+        for (std::uint64_t c : *page) nonzero += c != 0;
+    b.put(nonzero);
+    for (std::size_t pg = 0; pg < a.hist.pages.size(); ++pg) {
+      if (!a.hist.pages[pg]) continue;
+      for (std::size_t j = 0; j < a.hist.pages[pg]->size(); ++j) {
+        const std::uint64_t c = (*a.hist.pages[pg])[j];
+        if (c == 0) continue;
+        b.put<std::uint32_t>(static_cast<std::uint32_t>(pg));
+        b.put<std::uint32_t>(static_cast<std::uint32_t>(j));
+        b.put(c);
+      }
+    }
+    const std::vector<double>& sums = p.unit_sums.at(k);
+    b.put<std::uint64_t>(sums.size());
+    for (double v : sums) b.put(v);
+  }
+  return b.out;
+}
+
+SearchPartial deserialize_partial(const std::string& bytes) {
+  Reader r(bytes);
+  if (r.get<std::uint64_t>() != kPartialMagic) throw InvalidInput("search partial: bad header");
+  SearchPartial p;
+  p.unit_begin = r.get<std::uint64_t>();
+  p.unit_end = r.get<std::uint64_t>();
+  const auto nk = r.get<std::uint64_t>();
+  if (nk > 4096) throw InvalidInput("search partial: corrupt size count");
+  for (std::uint64_t k = 0; k < nk; ++k) {
+    auto a = std::make_shared<detail::Accumulator>();
+    a->tol = r.get<double>();
+    a->visits = r.get<std::uint64_t>();
+    a->count = r.get<std::uint64_t>();
+    a->singular = r.get<std::uint64_t>();
+    a->min = r.get<double>();
+    a->best = get_ints(r);
+    a->max = r.get<double>();
+    a->worst = get_ints(r);
+    a->threshold = r.get<double>();
+    const auto nw = r.get<std::uint64_t>();
+    if (nw > detail::kTieWindowCap) throw InvalidInput("search partial: corrupt tie window");
+    for (std::uint64_t i = 0; i < nw; ++i) {
+      const double v = r.get<double>();
+      a->window.emplace_back(v, r.get<std::uint64_t>());
+    }
+    a->overflow = r.get<std::uint8_t>() != 0;
+    a->unit_sum = r.get<double>();
+    const auto nz = r.get<std::uint64_t>();
+    for (std::uint64_t i = 0; i < nz; ++i) {
+      const auto pg = r.get<std::uint32_t>();
+      const auto j = r.get<std::uint32_t>();
+      const auto c = r.get<std::uint64_t>();
+      if (pg >= a->hist.pages.size() || j >= static_cast<std::uint32_t>(detail::Histogram::kPageSize))
+        throw InvalidInput("search partial: corrupt histogram");
+      auto& page = a->hist.pages[pg];
+      if (!page) page = std::make_unique<detail::Histogram::Page>();
+      (*page)[j] = c;
+    }
+    const auto ns = r.get<std::uint64_t>();
+    if (ns != p.unit_end - p.unit_begin) throw InvalidInput("search partial: corrupt unit sums");
+    std::vector<double> sums(static_cast<std::size_t>(ns));
+    for (auto& v : sums) v = r.get<double>();
+    p.by_size.push_back(a);
+    p.unit_sums.push_back(std::move(sums));
+  }
+  if (!r.done()) throw InvalidInput("search partial: trailing bytes");
   return p;
 }
 

@@ -186,6 +186,12 @@ class SearchPlan {
   std::shared_ptr<const Impl> impl_;
 };
 
+/// Exact byte form of a partial result (doubles as raw bits), so ranges of units can be
+/// evaluated in other processes and merged (docs/mpi.md). Deserialize throws
+/// InvalidInput on truncated or corrupt input.
+std::string serialize_partial(const SearchPartial& partial);
+SearchPartial deserialize_partial(const std::string& bytes);
+
 /// Runs every unit and finalizes: the one-call entry point.
 SearchSummary exhaustive_search(const SearchProblem& problem, const Objective& objective,
                                 const SearchOptions& options = {});

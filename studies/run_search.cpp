@@ -250,6 +250,28 @@ void register_search_kind() {
       }
     }();
     pr.cost = static_cast<double>(plan->unit_count());
+    // Split hooks (MPI): units are the search's own work units; any split merges to the
+    // same partial, so combine() gives exactly execute()'s output.
+    auto plan_for = [plan](const RunContext& ctx) {
+      optim::SearchOptions o = plan->options();
+      o.threads = ctx.threads;
+      return std::make_shared<const optim::SearchPlan>(plan->problem(), plan->objective(), o);
+    };
+    pr.units = plan->unit_count();
+    pr.execute_units = [plan_for](const RunContext& ctx, std::uint64_t b, std::uint64_t e) {
+      return optim::serialize_partial(plan_for(ctx)->evaluate(b, e));
+    };
+    pr.combine = [plan_for](const RunContext& ctx, const std::vector<std::string>& parts) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto run_plan = plan_for(ctx);
+      optim::SearchPartial all;
+      for (const std::string& part : parts) run_plan->merge(all, optim::deserialize_partial(part));
+      if (all.unit_begin != 0 || all.unit_end != run_plan->unit_count())
+        throw InvalidInput("exhaustive_search: the partial results do not cover every work unit");
+      optim::SearchSummary sum = run_plan->finalize(all);
+      sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return search_output(*run_plan, sum);
+    };
     pr.execute = [plan](const RunContext& ctx) {
       optim::SearchOptions o = plan->options();
       o.threads = ctx.threads;

@@ -215,3 +215,24 @@ TEST_CASE("study: a missing referenced file is reported at its key", "[studies][
   CHECK_THAT(message_of(text), Catch::StartsWith("s.yaml:5:34: runs[0].motion.file: ") &&
                                    Catch::Contains("/nonexistent/rates.csv"));
 }
+
+TEST_CASE("study: a search split into unit ranges combines to exactly the unsplit result",
+          "[studies][split]") {
+  const Study s = load_study_text(
+      "study: sp\nruns:\n  - kind: exhaustive_search\n    platform: icosahedron\n"
+      "    sigma_dps: [0.03, 0.04, 0.06]\n    positions: [1, 2]\n    max_k: 4\n",
+      "sp.yaml");
+  const PreparedRun& pr = s.runs.at(0);
+  REQUIRE(pr.units > 3);
+  RunContext ctx;
+  const RunOutput whole = pr.execute(ctx);
+  for (const std::uint64_t cut : {std::uint64_t{1}, pr.units / 3, pr.units - 1}) {
+    const std::vector<std::string> parts = {pr.execute_units(ctx, 0, cut),
+                                            pr.execute_units(ctx, cut, pr.units)};
+    const RunOutput split = pr.combine(ctx, parts);
+    CHECK(split.group == whole.group);
+    CHECK(split.summary == whole.summary);
+  }
+  // Missing units are refused.
+  CHECK_THROWS_AS(pr.combine(ctx, {pr.execute_units(ctx, 0, 2)}), gyroarray::InvalidInput);
+}
