@@ -135,41 +135,6 @@ ComposeRowsFn pick_compose(bool extra, bool walk, bool gm, int qmode) {
   return gm ? pick_q<false, false, true>(qmode) : pick_q<false, false, false>(qmode);
 }
 
-// Moving-average de-biasing, thesis (5.4), of nb epochs starting at e0: running sum of
-// the last M samples per row (O(1) per sample, recomputed exactly every 16 M epochs so
-// round-off cannot accumulate). Writes processed rows epoch-major to yem and their
-// epochs to out_epoch; returns the number written.
-GYROARRAY_CLONES
-std::size_t moving_average_block(std::size_t nb, int n, int M, bool centred, std::int64_t e0,
-                                 const double* __restrict x, double* __restrict ring,
-                                 double* __restrict sum, double* __restrict yem,
-                                 std::int64_t* __restrict out_epoch) {
-  const int h = (M - 1) / 2;
-  const double inv_m = 1.0 / M;
-  const auto un = static_cast<std::size_t>(n);
-  std::size_t nout = 0;
-  for (std::size_t j = 0; j < nb; ++j) {
-    const std::int64_t e = e0 + static_cast<std::int64_t>(j);
-    const double* __restrict xj = x + j * un;
-    double* __restrict slot = ring + static_cast<std::size_t>(e % M) * un;
-    for (int r = 0; r < n; ++r) {
-      sum[r] += xj[r] - slot[r];
-      slot[r] = xj[r];
-    }
-    if ((e + 1) % (16 * static_cast<std::int64_t>(M)) == 0) {
-      for (int r = 0; r < n; ++r) sum[r] = 0.0;
-      for (int k = 0; k < M; ++k)
-        for (int r = 0; r < n; ++r) sum[r] += ring[static_cast<std::size_t>(k) * un + r];
-    }
-    if (e < M - 1) continue;
-    const double* __restrict src = centred ? ring + static_cast<std::size_t>((e - h) % M) * un : xj;
-    double* __restrict yo = yem + nout * un;
-    for (int r = 0; r < n; ++r) yo[r] = src[r] - sum[r] * inv_m;
-    out_epoch[nout++] = centred ? e - h : e;
-  }
-  return nout;
-}
-
 // fused[i][k] = sum_r F[i][r] y[r][k] - w_true[k][i]: axpy over k in a fixed row order.
 GYROARRAY_CLONES
 void fuse_block(std::size_t nout, int n, int d, const double* __restrict F,
@@ -227,17 +192,15 @@ void SimOptions::validate(int rows) const {
     bad("full_scale_dps: more than 1e9 quantization steps");
   if (quantization != Quantization::kNone && !std::isfinite(full_scale_dps))
     bad("full_scale_dps: must be finite when quantizing");
-  const bool ma = bias_method == BiasMethod::kMovingAverageCausal ||
-                  bias_method == BiasMethod::kMovingAverageCentred;
-  if (ma) {
-    if (window < 2) bad("window: expected >= 2 points for a moving average");
-    if (bias_method == BiasMethod::kMovingAverageCentred && window % 2 == 0)
-      bad("window: the centred moving average needs an odd number of points");
-    if (window > epochs()) bad("window: longer than the run (" + std::to_string(epochs()) + " epochs)");
-  }
-  if (bias_method == BiasMethod::kCalibrationWindow) {
-    if (!(calibration_s > 0.0) || !std::isfinite(calibration_s)) bad("calibration_s: expected > 0 s");
-    if (calibration_epochs() < 1) bad("calibration_s: shorter than one sample period");
+  if (bias_method == BiasMethod::kCalibrationWindow &&
+      (!(calibration_s > 0.0) || !std::isfinite(calibration_s)))
+    bad("calibration_s: expected > 0 s");
+  if (bias_method == BiasMethod::kCalibrationWindow && calibration_epochs() < 1)
+    bad("calibration_s: shorter than one sample period");
+  try {
+    bias_removal().validate(epochs() + calibration_epochs());
+  } catch (const InvalidInput& e) {
+    bad(e.what());
   }
   if (histogram_bins < 0 || histogram_bins > 100000) bad("histogram_bins: expected 0..100000");
   if (!(histogram_half_width_sigma > 0.0)) bad("histogram_half_width_sigma: expected > 0");
@@ -250,6 +213,14 @@ std::int64_t SimOptions::epochs() const { return std::llround(duration_s * rate_
 
 std::int64_t SimOptions::calibration_epochs() const {
   return bias_method == BiasMethod::kCalibrationWindow ? std::llround(calibration_s * rate_hz) : 0;
+}
+
+BiasRemovalOptions SimOptions::bias_removal() const {
+  BiasRemovalOptions b;
+  b.method = bias_method;
+  b.window = window;
+  b.calibration_epochs = calibration_epochs();
+  return b;
 }
 
 // ------------------------------------------------------------------------- TrialStats
@@ -317,14 +288,14 @@ struct MonteCarlo::Workspace {
   std::vector<double> zc;                // [epoch][row] correlated-noise inputs
   std::vector<float> zw, zk, zg;         // [row][epoch] white, walk, GM normals
   std::vector<double> common;            // [epoch]
-  std::vector<double> ring;              // [M][row] moving-average history
+  std::optional<BiasRemover> remover;    // bias removal of the processed rows
   std::vector<double> y;                 // [row][out] processed measurements
   std::vector<double> yem;               // [out][row] the same, epoch-major
   std::vector<double> fused;             // [axis][out] fused error
   std::vector<double> w_out;             // [out][axis] true rate at output epochs
   std::vector<std::int64_t> out_epoch;
   // per-trial state
-  std::vector<double> bias_on, walk, gm, phi, drive, walk_step, sum, cal_sum, bias_est;
+  std::vector<double> bias_on, walk, gm, phi, drive, walk_step;
   Eigen::MatrixXd H_true;
 };
 
@@ -371,17 +342,7 @@ MonteCarlo::MonteCarlo(const geometry::SensorArray& array, SimOptions options)
   // Predictions: white + quantization noise through the fusion, times the processing factor.
   const bool quantized = options_.quantization != Quantization::kNone;
   const double q2_12 = quantized ? options_.quant_step_dps * options_.quant_step_dps / 12.0 : 0.0;
-  double factor = 1.0;
-  switch (options_.bias_method) {
-    case BiasMethod::kMovingAverageCausal:
-    case BiasMethod::kMovingAverageCentred:
-      factor = 1.0 - 1.0 / options_.window;  // var(x - mean of M incl. x) = s^2 (1 - 1/M)
-      break;
-    case BiasMethod::kCalibrationWindow:
-      factor = 1.0 + 1.0 / static_cast<double>(options_.calibration_epochs());
-      break;
-    default: break;
-  }
+  const double factor = options_.bias_removal().white_variance_factor();
   predicted_channel_var_factor_ = factor;
   const Eigen::MatrixXd Rq =
       effective.R() + q2_12 * Eigen::MatrixXd::Identity(rows_, rows_);
@@ -430,10 +391,6 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
   const bool truncate = o.quantization == Quantization::kTruncate;
   const double q = o.quant_step_dps, inv_q = quantized ? 1.0 / q : 1.0;
   const double fs = o.full_scale_dps;
-  const bool ma = o.bias_method == BiasMethod::kMovingAverageCausal ||
-                  o.bias_method == BiasMethod::kMovingAverageCentred;
-  const bool centred = o.bias_method == BiasMethod::kMovingAverageCentred;
-  const int M = o.window;
   const std::size_t B = kBlockEpochs;
 
   // Per-trial draws: turn-on bias, scale factor, misalignment, Gauss-Markov start.
@@ -443,9 +400,6 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
   ws.phi.assign(n, 0.0);
   ws.drive.assign(n, 0.0);
   ws.walk_step.assign(n, 0.0);
-  ws.sum.assign(n, 0.0);
-  ws.cal_sum.assign(n, 0.0);
-  ws.bias_est.assign(n, 0.0);
   ws.H_true = H_;
   bool has_walk = false, has_gm = false;
   float z8[8];
@@ -486,9 +440,10 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
   if (has_gm && ws.zg.size() != B * n) ws.zg.assign(B * n, 0.0f);
   ws.common.resize(has_common ? B : 0);
   ws.zc.resize(has_chol ? B * n : 0);
-  ws.ring.assign(ma ? static_cast<std::size_t>(M) * n : 0, 0.0);
+  if (!ws.remover) ws.remover.emplace(n, o.bias_removal(), ws.bias_on.data());
+  ws.remover->reset(ws.bias_on.data());
   ws.y.resize(B * n);
-  ws.yem.resize(ma ? B * n : 0);
+  ws.yem.resize(B * n);
   ws.fused.resize(B * d);
   ws.w_out.resize(B * d);
   ws.out_epoch.resize(B);
@@ -572,41 +527,10 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
     compose(nb, n, B, ws.zw.data(), sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
             ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
             ws.bias_on.data(), fs, q, inv_q, x);
-    // 5. Bias handling; processed values go to y[row][out] for output epochs.
-    std::size_t nout = 0;
+    // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out].
     const std::size_t ystride = B;
-    for (std::size_t j = 0; j < (ma ? 0 : nb); ++j) {
-      const std::int64_t e = e0 + static_cast<std::int64_t>(j);
-      const double* xj = x + j * n;
-      switch (o.bias_method) {
-        case BiasMethod::kNone:
-          for (int r = 0; r < n; ++r) ws.y[r * ystride + nout] = xj[r];
-          ws.out_epoch[nout++] = e;
-          break;
-        case BiasMethod::kKnown:
-          for (int r = 0; r < n; ++r) ws.y[r * ystride + nout] = xj[r] - ws.bias_on[r];
-          ws.out_epoch[nout++] = e;
-          break;
-        case BiasMethod::kCalibrationWindow:
-          if (e < Nc) {
-            for (int r = 0; r < n; ++r) ws.cal_sum[r] += xj[r];
-            if (e == Nc - 1)
-              for (int r = 0; r < n; ++r) ws.bias_est[r] = ws.cal_sum[r] / static_cast<double>(Nc);
-            break;
-          }
-          for (int r = 0; r < n; ++r) ws.y[r * ystride + nout] = xj[r] - ws.bias_est[r];
-          ws.out_epoch[nout++] = e;
-          break;
-        case BiasMethod::kMovingAverageCausal:
-        case BiasMethod::kMovingAverageCentred:
-          break;  // below, block-wise
-      }
-    }
-    if (ma) {
-      nout = moving_average_block(nb, n, M, centred, e0, x, ws.ring.data(), ws.sum.data(),
-                                  ws.yem.data(), ws.out_epoch.data());
-      transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
-    }
+    const std::size_t nout = ws.remover->process(x, nb, ws.yem.data(), ws.out_epoch.data());
+    transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
     if (nout == 0) continue;
     // 6. Errors: channels against the nominal projection, fused (WLS) against the truth.
     if (has_motion) {

@@ -18,19 +18,11 @@
 #include <vector>
 
 #include "geometry/array.hpp"
+#include "sim/bias_removal.hpp"
 #include "sim/error_model.hpp"
 #include "sim/moments.hpp"
 
 namespace gyroarray::sim {
-
-/// Bias handling before fusion.
-enum class BiasMethod {
-  kNone,                  ///< use the measurements as they are
-  kKnown,                 ///< subtract the trial's true turn-on bias (walk/GM stay unknown)
-  kCalibrationWindow,     ///< subtract the mean of an initial static window (calibration_s)
-  kMovingAverageCausal,   ///< subtract y[i] = (1/M) sum_{j=0}^{M-1} x[i-j], thesis (5.4)
-  kMovingAverageCentred,  ///< subtract the M-point mean centred on i (M odd)
-};
 
 struct SimOptions {
   double rate_hz = 100.0;       ///< sample rate [Hz]
@@ -68,6 +60,7 @@ struct SimOptions {
   void validate(int rows) const;
   std::int64_t epochs() const;              ///< processed run length, round(duration*rate)
   std::int64_t calibration_epochs() const;  ///< round(calibration_s*rate) if used, else 0
+  BiasRemovalOptions bias_removal() const;  ///< method, window and calibration epochs
 };
 
 /// Per-trial (or merged) streaming statistics. Memory is proportional to the number of

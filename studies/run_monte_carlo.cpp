@@ -204,11 +204,7 @@ void register_monte_carlo_kind() {
     const std::string bm = run.get_choice(
         "bias_method", {"none", "known", "calibration", "moving_average", "moving_average_centred"},
         "none");
-    o.bias_method = bm == "none" ? sim::BiasMethod::kNone
-                    : bm == "known" ? sim::BiasMethod::kKnown
-                    : bm == "calibration" ? sim::BiasMethod::kCalibrationWindow
-                    : bm == "moving_average" ? sim::BiasMethod::kMovingAverageCausal
-                                             : sim::BiasMethod::kMovingAverageCentred;
+    o.bias_method = sim::parse_bias_method(bm);
     const long long window = run.get_int("window", o.window);
     if (window < 1 || window > 100000000) run["window"].fail("expected 1..1e8 points");
     o.window = static_cast<int>(window);

@@ -50,15 +50,7 @@ std::vector<int> face_list(const YNode& node, int count) {
 
 }  // namespace
 
-sim::BiasMethod bias_method_from_name(const std::string& s) {
-  if (s == "none") return sim::BiasMethod::kNone;
-  if (s == "known") return sim::BiasMethod::kKnown;
-  if (s == "calibration") return sim::BiasMethod::kCalibrationWindow;
-  if (s == "moving-average") return sim::BiasMethod::kMovingAverageCausal;
-  if (s == "moving-average-centred") return sim::BiasMethod::kMovingAverageCentred;
-  throw InvalidInput("bias method '" + s +
-                     "': expected none, known, calibration, moving-average, moving-average-centred");
-}
+sim::BiasMethod bias_method_from_name(const std::string& s) { return sim::parse_bias_method(s); }
 
 SimConfig parse_sim_config(const YNode& node) {
   if (!node.is_map()) node.fail("expected a map of simulation settings");

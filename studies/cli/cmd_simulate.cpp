@@ -98,17 +98,6 @@ sim::BiasMethod bias_method(const std::string& s) {
   }
 }
 
-const char* bias_name(sim::BiasMethod m) {
-  switch (m) {
-    case sim::BiasMethod::kNone: return "none";
-    case sim::BiasMethod::kKnown: return "known";
-    case sim::BiasMethod::kCalibrationWindow: return "calibration";
-    case sim::BiasMethod::kMovingAverageCausal: return "moving-average";
-    case sim::BiasMethod::kMovingAverageCentred: return "moving-average-centred";
-  }
-  return "?";
-}
-
 const char* motion_name(sim::MotionKind k) {
   switch (k) {
     case sim::MotionKind::kStatic: return "static";
@@ -216,7 +205,7 @@ void report(const SimulateArgs& a, const geometry::SensorArray& array, const sim
                       {"seed", o.seed}, {"quant_step_dps", o.quantization == sim::Quantization::kNone ? 0.0 : o.quant_step_dps},
                       {"quantization", o.quantization == sim::Quantization::kTruncate ? "truncate"
                                        : o.quantization == sim::Quantization::kRound ? "round" : "none"},
-                      {"full_scale_dps", o.full_scale_dps}, {"bias_method", bias_name(o.bias_method)},
+                      {"full_scale_dps", o.full_scale_dps}, {"bias_method", sim::to_string(o.bias_method)},
                       {"window", o.window}, {"motion", motion_name(o.motion.kind)}};
     out["samples_per_channel"] = s.samples_per_channel;
     out["processing_factor"] = s.processing_factor;
@@ -263,7 +252,7 @@ void report(const SimulateArgs& a, const geometry::SensorArray& array, const sim
                      o.quantization == sim::Quantization::kTruncate ? "truncate" : "round");
   t += fmt::format(", full scale +-{:g} deg/s\n", o.full_scale_dps);
   t += fmt::format("  bias method {}{}, motion {}, {} processed samples per channel\n",
-                   bias_name(o.bias_method),
+                   sim::to_string(o.bias_method),
                    (o.bias_method == sim::BiasMethod::kMovingAverageCausal ||
                     o.bias_method == sim::BiasMethod::kMovingAverageCentred)
                        ? fmt::format(" (M = {})", o.window)
