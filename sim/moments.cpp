@@ -1,6 +1,7 @@
 #include "sim/moments.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "geometry/errors.hpp"
@@ -17,19 +18,23 @@ void MomentAccumulator::add_block(const double* x, std::size_t n) {
   // One pass of power sums about a shift K = x[0] (within a few sigma of the mean, so
   // no cancellation to speak of), in eight fixed lanes (vectorisable, and the same
   // association on every machine); then converted to central sums and merged (Pebay).
+  // The lanes are a GCC vector of 8 doubles: element-wise operations only, so every
+  // clone (AVX-512, AVX2, baseline) associates exactly as the scalar lanes would.
+  typedef double Lanes __attribute__((vector_size(64)));
   constexpr std::size_t kLanes = 8;
   const double K = x[0];
-  double s1[kLanes] = {}, s2[kLanes] = {}, s3[kLanes] = {}, s4[kLanes] = {};
+  Lanes s1 = {}, s2 = {}, s3 = {}, s4 = {};
+  const Lanes kv = {K, K, K, K, K, K, K, K};
   std::size_t i = 0;
   for (; i + kLanes <= n; i += kLanes) {
-    for (std::size_t l = 0; l < kLanes; ++l) {
-      const double d = x[i + l] - K;
-      const double d2 = d * d;
-      s1[l] += d;
-      s2[l] += d2;
-      s3[l] += d2 * d;
-      s4[l] += d2 * d2;
-    }
+    Lanes v;
+    std::memcpy(&v, x + i, sizeof v);
+    const Lanes d = v - kv;
+    const Lanes d2 = d * d;
+    s1 += d;
+    s2 += d2;
+    s3 += d2 * d;
+    s4 += d2 * d2;
   }
   double c1 = 0.0, c2 = 0.0, c3 = 0.0, c4 = 0.0;
   for (std::size_t l = 0; l < kLanes; ++l) {

@@ -28,72 +28,61 @@ constexpr double kRoundMagic = 6755399441055744.0;   // 1.5 * 2^52: (v + M) - M 
 #define GYROARRAY_CLONES
 #endif
 
-// m = H w + errors, then saturation and quantization per axis. Reads each row's normals from its own
-// stream buffer (row-major [row][epoch], B apart) and writing x epoch-major. Four rows
-// are processed together, so the walk and Gauss-Markov recurrences of different rows
-// overlap and the stores are contiguous. kExtra: x already holds white noise (+ motion)
-// to add, instead of sigma * zw.
+// m = H w + errors, then saturation and quantization per axis, epoch by epoch with the
+// vector lanes across rows: the normals are interleaved ([epoch][row], leading dimension
+// ld, sim/random.hpp fill_normals_interleaved) and x is written epoch-major [epoch][row].
+// Each value goes through the same operations in the same order whatever the lanes, so
+// every clone gives the same bits. kExtra: x already holds white noise (+ motion) to
+// add, instead of sigma * zw.
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
-__attribute__((always_inline)) inline void compose_rows_impl(std::size_t nb, int n, std::size_t B, const float* __restrict zw,
-                              const double* __restrict sig_w, const float* __restrict zk,
-                              const double* __restrict step_k, const float* __restrict zg,
-                              const double* __restrict phi, const double* __restrict drive,
-                              double* __restrict walk, double* __restrict gm,
-                              const double* __restrict bias_on, double fs, double q, double inv_q,
-                              double* __restrict x) {
+__attribute__((always_inline)) inline void compose_rows_impl(
+    std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
+    const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
+    const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
+    double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
+    double* __restrict x) {
   const auto un = static_cast<std::size_t>(n);
-  auto one = [&](std::size_t r, std::size_t j, double& w, double& g) {
-    double v = bias_on[r];
-    if constexpr (kExtra) {
-      v += x[j * un + r];
-    } else {
-      v += sig_w[r] * static_cast<double>(zw[r * B + j]);
+  for (std::size_t j = 0; j < nb; ++j) {
+    double* __restrict xj = x + j * un;
+    const float* __restrict zwj = zw + j * ld;
+    const float* __restrict zkj = zk + j * ld;
+    const float* __restrict zgj = zg + j * ld;
+    for (std::size_t r = 0; r < un; ++r) {
+      double v = bias_on[r];
+      if constexpr (kExtra) {
+        v += xj[r];
+      } else {
+        v += sig_w[r] * static_cast<double>(zwj[r]);
+      }
+      if constexpr (kWalk) {
+        const double w = walk[r] + step_k[r] * static_cast<double>(zkj[r]);
+        walk[r] = w;
+        v += w;
+      }
+      if constexpr (kGm) {
+        const double g = phi[r] * gm[r] + drive[r] * static_cast<double>(zgj[r]);
+        gm[r] = g;
+        v += g;
+      }
+      v = std::min(std::max(v, -fs), fs);
+      if constexpr (kQ != 0) {
+        const double u = v * inv_q;
+        double k = (u + kRoundMagic) - kRoundMagic;  // nearest level (ties to even)
+        if constexpr (kQ == 2) k = (k > u) ? k - 1.0 : k;  // floor
+        v = k * q;
+      }
+      xj[r] = v;
     }
-    if constexpr (kWalk) {
-      w += step_k[r] * static_cast<double>(zk[r * B + j]);
-      v += w;
-    }
-    if constexpr (kGm) {
-      g = phi[r] * g + drive[r] * static_cast<double>(zg[r * B + j]);
-      v += g;
-    }
-    v = std::min(std::max(v, -fs), fs);
-    if constexpr (kQ != 0) {
-      const double u = v * inv_q;
-      double k = (u + kRoundMagic) - kRoundMagic;  // nearest level (ties to even)
-      if constexpr (kQ == 2) k = (k > u) ? k - 1.0 : k;  // floor
-      v = k * q;
-    }
-    x[j * un + r] = v;
-  };
-  std::size_t r = 0;
-  for (; r + 4 <= un; r += 4) {
-    double w0 = walk[r], w1 = walk[r + 1], w2 = walk[r + 2], w3 = walk[r + 3];
-    double g0 = gm[r], g1 = gm[r + 1], g2 = gm[r + 2], g3 = gm[r + 3];
-    for (std::size_t j = 0; j < nb; ++j) {
-      one(r, j, w0, g0);
-      one(r + 1, j, w1, g1);
-      one(r + 2, j, w2, g2);
-      one(r + 3, j, w3, g3);
-    }
-    walk[r] = w0, walk[r + 1] = w1, walk[r + 2] = w2, walk[r + 3] = w3;
-    gm[r] = g0, gm[r + 1] = g1, gm[r + 2] = g2, gm[r + 3] = g3;
-  }
-  for (; r < un; ++r) {
-    double w = walk[r], g = gm[r];
-    for (std::size_t j = 0; j < nb; ++j) one(r, j, w, g);
-    walk[r] = w;
-    gm[r] = g;
   }
 }
 
 #define GYROARRAY_COMPOSE_ROWS(NAME, EXTRA, WALK, GM, Q)                                   \
-  GYROARRAY_CLONES void NAME(std::size_t nb, int n, std::size_t B, const float* zw,          \
+  GYROARRAY_CLONES void NAME(std::size_t nb, int n, std::size_t ld, const float* zw,         \
                              const double* sig_w, const float* zk, const double* step_k,    \
                              const float* zg, const double* phi, const double* drive,       \
                              double* walk, double* gm, const double* bias_on, double fs,    \
                              double q, double inv_q, double* x) {                           \
-    compose_rows_impl<EXTRA, WALK, GM, Q>(nb, n, B, zw, sig_w, zk, step_k, zg, phi, drive,  \
+    compose_rows_impl<EXTRA, WALK, GM, Q>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, \
                                           walk, gm, bias_on, fs, q, inv_q, x);              \
   }
 // The benchmark's combination (white + walk, rounding) gets its own vectorised clones;
@@ -108,12 +97,12 @@ using ComposeRowsFn = void (*)(std::size_t, int, std::size_t, const float*, cons
                                double, double*);
 
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
-void compose_rows_generic(std::size_t nb, int n, std::size_t B, const float* zw,
+void compose_rows_generic(std::size_t nb, int n, std::size_t ld, const float* zw,
                           const double* sig_w, const float* zk, const double* step_k,
                           const float* zg, const double* phi, const double* drive, double* walk,
                           double* gm, const double* bias_on, double fs, double q, double inv_q,
                           double* x) {
-  compose_rows_impl<kExtra, kWalk, kGm, kQ>(nb, n, B, zw, sig_w, zk, step_k, zg, phi, drive,
+  compose_rows_impl<kExtra, kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive,
                                             walk, gm, bias_on, fs, q, inv_q, x);
 }
 
@@ -307,6 +296,11 @@ MonteCarlo::MonteCarlo(const geometry::SensorArray& array, SimOptions options)
   if (array.sensor_count() > 0xFFFF) throw InvalidInput("MonteCarlo: at most 65535 sensors");
   H_ = array.H();
   row_index_ = array.row_index();
+  for (const auto& [sensor, axis] : row_index_) {
+    streams_white_.push_back(stream_id(StreamKind::kWhite, sensor, axis));
+    streams_walk_.push_back(stream_id(StreamKind::kBiasWalk, sensor, axis));
+    streams_gm_.push_back(stream_id(StreamKind::kGaussMarkov, sensor, axis));
+  }
   const Eigen::VectorXd var = array.R().diagonal();
   sigma_.resize(rows_);
   for (int r = 0; r < rows_; ++r) sigma_[r] = std::sqrt(var(r));
@@ -435,9 +429,11 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
 
   ws.z.resize(B);
   ws.x.resize(B * n);
-  ws.zw.resize(B * n);
-  if (has_walk && ws.zk.size() != B * n) ws.zk.assign(B * n, 0.0f);
-  if (has_gm && ws.zg.size() != B * n) ws.zg.assign(B * n, 0.0f);
+  // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
+  const std::size_t ld = (static_cast<std::size_t>(n) + 15) / 16 * 16;
+  ws.zw.resize(B * ld);
+  if (has_walk) ws.zk.resize(B * ld);
+  if (has_gm) ws.zg.resize(B * ld);
   ws.common.resize(has_common ? B : 0);
   ws.zc.resize(has_chol ? B * n : 0);
   if (!ws.remover) ws.remover.emplace(n, o.bias_removal(), ws.bias_on.data());
@@ -492,8 +488,8 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
         for (std::size_t j = 0; j < nb; ++j) x[j * n + r] = sg * static_cast<double>(ws.z[j]);
       }
     } else {
-      for (int r = 0; r < n; ++r)
-        fill_normals(stream(StreamKind::kWhite, r), first, nb, &ws.zw[static_cast<std::size_t>(r) * B]);
+      fill_normals_interleaved(o.seed, trial32, streams_white_.data(), streams_white_.size(), first,
+                               nb, ws.zw.data(), ld);
     }
     if (has_common) {
       fill_normals(stream(StreamKind::kCommonMode, -1), first, nb, ws.z.data());
@@ -502,16 +498,13 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
         for (int r = 0; r < n; ++r) x[j * n + r] += sigma_common_[r] * ws.common[j];
     }
     // 2. Random-walk and Gauss-Markov drives (rows without the term stay zero).
-    if (has_walk) {
-      for (int r = 0; r < n; ++r)
-        if (ws.walk_step[r] != 0.0)
-          fill_normals(stream(StreamKind::kBiasWalk, r), first, nb, &ws.zk[static_cast<std::size_t>(r) * B]);
-    }
-    if (has_gm) {
-      for (int r = 0; r < n; ++r)
-        if (ws.drive[r] != 0.0)
-          fill_normals(stream(StreamKind::kGaussMarkov, r), first, nb, &ws.zg[static_cast<std::size_t>(r) * B]);
-    }
+    //    Every row is drawn (a row without the term has a zero step, so its state stays 0).
+    if (has_walk)
+      fill_normals_interleaved(o.seed, trial32, streams_walk_.data(), streams_walk_.size(), first,
+                               nb, ws.zk.data(), ld);
+    if (has_gm)
+      fill_normals_interleaved(o.seed, trial32, streams_gm_.data(), streams_gm_.size(), first, nb,
+                               ws.zg.data(), ld);
     // 3. True motion projected on the (perturbed) axes.
     if (has_motion) {
       for (std::size_t j = 0; j < nb; ++j) {
@@ -524,7 +517,7 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
       }
     }
     // 4. m = H w + errors, then saturation and quantization per axis.
-    compose(nb, n, B, ws.zw.data(), sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
+    compose(nb, n, ld, ws.zw.data(), sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
             ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
             ws.bias_on.data(), fs, q, inv_q, x);
     // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out].

@@ -181,6 +181,7 @@ class MonteCarlo {
   std::vector<double> sigma_, sigma_indep_, sigma_common_;
   std::vector<AxisErrors> errors_;
   std::vector<std::pair<int, int>> row_index_;
+  std::vector<std::uint32_t> streams_white_, streams_walk_, streams_gm_;  // per row
   double predicted_channel_var_factor_ = 1.0;
   Eigen::VectorXd predicted_fused_sigma_, white_fused_sigma_, predicted_channel_sigma_;
 };

@@ -1,10 +1,16 @@
 #include "sim/random.hpp"
 
 #include <Random123/philox.h>
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "geometry/errors.hpp"
 
@@ -88,6 +94,134 @@ inline void box_muller_one(std::uint32_t a, std::uint32_t b, float& z0, float& z
   z1 = r * bits_float(yb);
 }
 
+// Ten Philox rounds, in place, on n counters held as four word arrays (w0[i], w1[i],
+// w2[i], w3[i]) with the round keys k0s, k1s. Integer arithmetic only, so the SIMD
+// versions below give exactly the scalar result; they exist because compilers widen the
+// 32 x 32 -> 64-bit products to 64-bit multiplies, where one vpmuludq per half does it.
+using PhiloxRoundsFn = void (*)(std::uint32_t*, std::uint32_t*, std::uint32_t*, std::uint32_t*,
+                                std::size_t, const std::uint32_t*, const std::uint32_t*);
+
+inline void philox_one(std::uint32_t& c0, std::uint32_t& c1, std::uint32_t& c2, std::uint32_t& c3,
+                       const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  for (int r = 0; r < kRounds; ++r) {
+    const std::uint64_t p0 = static_cast<std::uint64_t>(kM0) * c0;
+    const std::uint64_t p1 = static_cast<std::uint64_t>(kM1) * c2;
+    const std::uint32_t hi0 = static_cast<std::uint32_t>(p0 >> 32);
+    const std::uint32_t lo0 = static_cast<std::uint32_t>(p0);
+    const std::uint32_t hi1 = static_cast<std::uint32_t>(p1 >> 32);
+    const std::uint32_t lo1 = static_cast<std::uint32_t>(p1);
+    c0 = hi1 ^ c1 ^ k0s[r];
+    c1 = lo1;
+    c2 = hi0 ^ c3 ^ k1s[r];
+    c3 = lo0;
+  }
+}
+
+GYROARRAY_CLONES
+void philox_rounds_portable(std::uint32_t* __restrict w0, std::uint32_t* __restrict w1,
+                            std::uint32_t* __restrict w2, std::uint32_t* __restrict w3,
+                            std::size_t n, const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  for (std::size_t i = 0; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define GYROARRAY_PHILOX_SIMD 1
+// GCC 12's AVX-512 headers trip -Wmaybe-uninitialized inside the intrinsics themselves
+// (GCC bug 105593, the _mm512_undefined_* pass-through operands); nothing here is.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f"))) void philox_rounds_avx512(
+    std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
+    const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  const __m512i m0 = _mm512_set1_epi64(kM0), m1 = _mm512_set1_epi64(kM1);
+  const __mmask16 odd = 0xAAAA;
+  std::size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    __m512i c0 = _mm512_loadu_si512(w0 + i), c1 = _mm512_loadu_si512(w1 + i);
+    __m512i c2 = _mm512_loadu_si512(w2 + i), c3 = _mm512_loadu_si512(w3 + i);
+    for (int r = 0; r < kRounds; ++r) {
+      // Even 32-bit lanes multiply in place, odd ones after a 32-bit shift; the halves
+      // of the 64-bit products are then blended back into 32-bit lanes.
+      const __m512i pe0 = _mm512_mul_epu32(c0, m0);
+      const __m512i po0 = _mm512_mul_epu32(_mm512_srli_epi64(c0, 32), m0);
+      const __m512i pe1 = _mm512_mul_epu32(c2, m1);
+      const __m512i po1 = _mm512_mul_epu32(_mm512_srli_epi64(c2, 32), m1);
+      const __m512i hi0 = _mm512_mask_blend_epi32(odd, _mm512_srli_epi64(pe0, 32), po0);
+      const __m512i lo0 = _mm512_mask_blend_epi32(odd, pe0, _mm512_slli_epi64(po0, 32));
+      const __m512i hi1 = _mm512_mask_blend_epi32(odd, _mm512_srli_epi64(pe1, 32), po1);
+      const __m512i lo1 = _mm512_mask_blend_epi32(odd, pe1, _mm512_slli_epi64(po1, 32));
+      c0 = _mm512_xor_si512(_mm512_xor_si512(hi1, c1), _mm512_set1_epi32(static_cast<int>(k0s[r])));
+      c1 = lo1;
+      c2 = _mm512_xor_si512(_mm512_xor_si512(hi0, c3), _mm512_set1_epi32(static_cast<int>(k1s[r])));
+      c3 = lo0;
+    }
+    _mm512_storeu_si512(w0 + i, c0);
+    _mm512_storeu_si512(w1 + i, c1);
+    _mm512_storeu_si512(w2 + i, c2);
+    _mm512_storeu_si512(w3 + i, c3);
+  }
+  for (; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+}
+
+__attribute__((target("avx2"))) void philox_rounds_avx2(
+    std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
+    const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  const __m256i m0 = _mm256_set1_epi64x(kM0), m1 = _mm256_set1_epi64x(kM1);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    __m256i c0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w0 + i));
+    __m256i c1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w1 + i));
+    __m256i c2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w2 + i));
+    __m256i c3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w3 + i));
+    for (int r = 0; r < kRounds; ++r) {
+      const __m256i pe0 = _mm256_mul_epu32(c0, m0);
+      const __m256i po0 = _mm256_mul_epu32(_mm256_srli_epi64(c0, 32), m0);
+      const __m256i pe1 = _mm256_mul_epu32(c2, m1);
+      const __m256i po1 = _mm256_mul_epu32(_mm256_srli_epi64(c2, 32), m1);
+      const __m256i hi0 = _mm256_blend_epi32(_mm256_srli_epi64(pe0, 32), po0, 0xAA);
+      const __m256i lo0 = _mm256_blend_epi32(pe0, _mm256_slli_epi64(po0, 32), 0xAA);
+      const __m256i hi1 = _mm256_blend_epi32(_mm256_srli_epi64(pe1, 32), po1, 0xAA);
+      const __m256i lo1 = _mm256_blend_epi32(pe1, _mm256_slli_epi64(po1, 32), 0xAA);
+      c0 = _mm256_xor_si256(_mm256_xor_si256(hi1, c1), _mm256_set1_epi32(static_cast<int>(k0s[r])));
+      c1 = lo1;
+      c2 = _mm256_xor_si256(_mm256_xor_si256(hi0, c3), _mm256_set1_epi32(static_cast<int>(k1s[r])));
+      c3 = lo0;
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w0 + i), c0);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w1 + i), c1);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w2 + i), c2);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w3 + i), c3);
+  }
+  for (; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+}
+#pragma GCC diagnostic pop
+#endif
+
+// The kernels this CPU can run, best first.
+std::vector<std::pair<std::string, PhiloxRoundsFn>> available_kernels() {
+  std::vector<std::pair<std::string, PhiloxRoundsFn>> k;
+#ifdef GYROARRAY_PHILOX_SIMD
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) k.emplace_back("avx512", &philox_rounds_avx512);
+  if (__builtin_cpu_supports("avx2")) k.emplace_back("avx2", &philox_rounds_avx2);
+#endif
+  k.emplace_back("portable", &philox_rounds_portable);
+  return k;
+}
+
+void philox_rounds(std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3,
+                   std::size_t n, const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  static const PhiloxRoundsFn best = available_kernels().front().second;
+  best(w0, w1, w2, w3, n, k0s, k1s);
+}
+
+void round_keys(std::uint32_t key0, std::uint32_t key1, std::uint32_t* k0s, std::uint32_t* k1s) {
+  for (int r = 0; r < kRounds; ++r) {
+    k0s[r] = key0 + static_cast<std::uint32_t>(r) * kW0;
+    k1s[r] = key1 + static_cast<std::uint32_t>(r) * kW1;
+  }
+}
+
 // Philox4x32-10 of counters {block0 + i (64 bit), trial, stream}, i < n, and Box-Muller
 // of the outputs into out[4 i .. 4 i + 3].
 GYROARRAY_CLONES
@@ -98,34 +232,17 @@ void generate_blocks(std::uint32_t key0, std::uint32_t key1, std::uint32_t trial
   alignas(64) std::uint32_t w0[kChunk], w1[kChunk], w2[kChunk], w3[kChunk];
   alignas(64) float z0[kChunk], z1[kChunk], z2[kChunk], z3[kChunk];
   std::uint32_t k0s[kRounds], k1s[kRounds];
-  for (int r = 0; r < kRounds; ++r) {
-    k0s[r] = key0 + static_cast<std::uint32_t>(r) * kW0;
-    k1s[r] = key1 + static_cast<std::uint32_t>(r) * kW1;
-  }
+  round_keys(key0, key1, k0s, k1s);
   for (std::size_t base = 0; base < nblocks; base += kChunk) {
     const std::size_t nb = std::min(kChunk, nblocks - base);
     for (std::size_t i = 0; i < nb; ++i) {
       const std::uint64_t ctr = block0 + base + i;
-      std::uint32_t c0 = static_cast<std::uint32_t>(ctr);
-      std::uint32_t c1 = static_cast<std::uint32_t>(ctr >> 32);
-      std::uint32_t c2 = trial, c3 = stream;
-      for (int r = 0; r < kRounds; ++r) {
-        const std::uint64_t p0 = static_cast<std::uint64_t>(kM0) * c0;
-        const std::uint64_t p1 = static_cast<std::uint64_t>(kM1) * c2;
-        const std::uint32_t hi0 = static_cast<std::uint32_t>(p0 >> 32);
-        const std::uint32_t lo0 = static_cast<std::uint32_t>(p0);
-        const std::uint32_t hi1 = static_cast<std::uint32_t>(p1 >> 32);
-        const std::uint32_t lo1 = static_cast<std::uint32_t>(p1);
-        c0 = hi1 ^ c1 ^ k0s[r];
-        c1 = lo1;
-        c2 = hi0 ^ c3 ^ k1s[r];
-        c3 = lo0;
-      }
-      w0[i] = c0;
-      w1[i] = c1;
-      w2[i] = c2;
-      w3[i] = c3;
+      w0[i] = static_cast<std::uint32_t>(ctr);
+      w1[i] = static_cast<std::uint32_t>(ctr >> 32);
+      w2[i] = trial;
+      w3[i] = stream;
     }
+    philox_rounds(w0, w1, w2, w3, nb, k0s, k1s);
     for (std::size_t i = 0; i < nb; ++i) box_muller_one(w0[i], w1[i], z0[i], z1[i]);
     for (std::size_t i = 0; i < nb; ++i) box_muller_one(w2[i], w3[i], z2[i], z3[i]);
     float* o = out + 4 * base;
@@ -136,6 +253,73 @@ void generate_blocks(std::uint32_t key0, std::uint32_t key1, std::uint32_t trial
       o[4 * i + 3] = z3[i];
     }
   }
+}
+
+// The same generator with the lanes running over streams instead of blocks: for every
+// group of 16 streams and every block b of [block0, block0 + nblocks), Philox of the
+// counters {b, trial, streams[s]} and Box-Muller into 4 x 16 normals, handed to
+// put(b, g, z). Eight blocks go through together (128 lanes) so that the ten dependent
+// Philox rounds of different vectors overlap.
+template <class Put>
+__attribute__((always_inline)) inline void generate_streams_impl(
+    std::uint32_t key0, std::uint32_t key1, std::uint32_t trial, const std::uint32_t* streams,
+    std::size_t ngroups, std::uint64_t block0, std::size_t nblocks, Put put) {
+  constexpr std::size_t kLanes = 16, kStep = 8, kN = kLanes * kStep;
+  std::uint32_t k0s[kRounds], k1s[kRounds];
+  round_keys(key0, key1, k0s, k1s);
+  for (std::size_t g = 0; g < ngroups; ++g) {
+    const std::uint32_t* st = streams + g * kLanes;
+    for (std::size_t b0 = 0; b0 < nblocks; b0 += kStep) {
+      alignas(64) std::uint32_t w0[kN], w1[kN], w2[kN], w3[kN];
+      alignas(64) float z0[kN], z1[kN], z2[kN], z3[kN];
+      for (std::size_t k = 0; k < kStep; ++k) {
+        const std::uint64_t ctr = block0 + b0 + k;
+        for (std::size_t l = 0; l < kLanes; ++l) {
+          w0[k * kLanes + l] = static_cast<std::uint32_t>(ctr);
+          w1[k * kLanes + l] = static_cast<std::uint32_t>(ctr >> 32);
+          w2[k * kLanes + l] = trial;
+          w3[k * kLanes + l] = st[l];
+        }
+      }
+      philox_rounds(w0, w1, w2, w3, kN, k0s, k1s);
+      for (std::size_t i = 0; i < kN; ++i) box_muller_one(w0[i], w1[i], z0[i], z1[i]);
+      for (std::size_t i = 0; i < kN; ++i) box_muller_one(w2[i], w3[i], z2[i], z3[i]);
+      const std::size_t steps = std::min(kStep, nblocks - b0);
+      for (std::size_t k = 0; k < steps; ++k)
+        put(b0 + k, g, z0 + k * kLanes, z1 + k * kLanes, z2 + k * kLanes, z3 + k * kLanes);
+    }
+  }
+}
+
+// Interleaved output, out[(4 (b - block0) + k - skip) * ld + 16 g + l] for the indices
+// inside [0, count). Whole lane groups are stored with fixed-size copies when they fit
+// in ld (the lanes past nstreams then land in the padding columns); the rest is clipped.
+GYROARRAY_CLONES
+void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t trial,
+                      const std::uint32_t* streams, std::size_t nstreams, std::uint64_t block0,
+                      std::size_t nblocks, std::size_t skip, std::size_t count, float* out,
+                      std::size_t ld) {
+  constexpr std::size_t kLanes = 16;
+  const std::size_t ngroups = (nstreams + kLanes - 1) / kLanes;
+  generate_streams_impl(key0, key1, trial, streams, ngroups, block0, nblocks,
+                        [&](std::size_t b, std::size_t g, const float* z0, const float* z1,
+                            const float* z2, const float* z3) {
+                          const float* z[4] = {z0, z1, z2, z3};
+                          const std::size_t s0 = g * kLanes;
+                          const std::size_t idx0 = 4 * b;
+                          if (s0 + kLanes <= ld && idx0 >= skip && idx0 + 4 - skip <= count) {
+                            float* o = out + (idx0 - skip) * ld + s0;
+                            for (std::size_t k = 0; k < 4; ++k)
+                              std::memcpy(o + k * ld, z[k], kLanes * sizeof(float));
+                            return;
+                          }
+                          const std::size_t m = std::min(kLanes, nstreams - s0);
+                          for (std::size_t k = 0; k < 4; ++k) {
+                            const std::size_t idx = idx0 + k;
+                            if (idx < skip || idx - skip >= count) continue;
+                            for (std::size_t l = 0; l < m; ++l) out[(idx - skip) * ld + s0 + l] = z[k][l];
+                          }
+                        });
 }
 
 }  // namespace
@@ -186,6 +370,49 @@ void fill_normals(const StreamAddress& address, std::uint64_t first, std::size_t
     for (int l = 0; done < count; ++l) out[done++] = tmp[l];
   }
 }
+
+void fill_normals_interleaved(std::uint64_t seed, std::uint32_t trial,
+                              const std::uint32_t* streams, std::size_t nstreams,
+                              std::uint64_t first, std::size_t count, float* out,
+                              std::size_t ld) {
+  if (count == 0 || nstreams == 0) return;
+  if (ld < nstreams) throw InvalidInput("fill_normals_interleaved: ld is smaller than the stream count");
+  // Streams padded to whole groups of 16 lanes (the padding lanes repeat the last stream
+  // and their outputs are dropped).
+  constexpr std::size_t kLanes = 16;
+  const std::size_t padded = (nstreams + kLanes - 1) / kLanes * kLanes;
+  std::uint32_t local[256] = {};
+  std::vector<std::uint32_t> heap;
+  std::uint32_t* st = local;
+  if (padded > 256) {
+    heap.resize(padded);
+    st = heap.data();
+  }
+  for (std::size_t s = 0; s < padded; ++s) st[s] = streams[std::min(s, nstreams - 1)];
+  const std::uint64_t block0 = first / 4;
+  const std::uint64_t end_block = (first + count + 3) / 4;
+  generate_streams(static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                   trial, st, nstreams, block0, static_cast<std::size_t>(end_block - block0),
+                   static_cast<std::size_t>(first % 4), count, out, ld);
+}
+
+namespace detail {
+std::vector<std::string> philox_kernels() {
+  std::vector<std::string> names;
+  for (const auto& k : available_kernels()) names.push_back(k.first);
+  return names;
+}
+
+void philox_batch(const std::string& kernel, std::uint32_t* w0, std::uint32_t* w1,
+                  std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
+                  const std::array<std::uint32_t, 2>& key) {
+  std::uint32_t k0s[kRounds], k1s[kRounds];
+  round_keys(key[0], key[1], k0s, k1s);
+  for (const auto& k : available_kernels())
+    if (k.first == kernel) return k.second(w0, w1, w2, w3, n, k0s, k1s);
+  throw InvalidInput("philox kernel '" + kernel + "' is not available on this CPU");
+}
+}  // namespace detail
 
 double normal_at(const StreamAddress& address, std::uint64_t index) {
   float z = 0.0f;

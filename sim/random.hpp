@@ -14,6 +14,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace gyroarray::sim {
 
@@ -49,6 +51,27 @@ std::array<float, 2> box_muller(std::uint32_t u0, std::uint32_t u1);
 /// Any first and count are allowed; first % 4 == 0 is the fast path.
 void fill_normals(const StreamAddress& address, std::uint64_t first, std::size_t count,
                   float* out);
+
+/// The normals of several streams of one seed and trial, interleaved (epoch-major):
+/// out[j * ld + s] is normal first + j of stream streams[s], for s < nstreams,
+/// j < count, ld >= nstreams; bit-identical to fill_normals of each stream. The
+/// vector lanes run over groups of 16 streams, so the output is written contiguously;
+/// columns nstreams .. ld - 1 may receive scratch values (make ld a multiple of 16 for
+/// the fast path).
+void fill_normals_interleaved(std::uint64_t seed, std::uint32_t trial,
+                              const std::uint32_t* streams, std::size_t nstreams,
+                              std::uint64_t first, std::size_t count, float* out,
+                              std::size_t ld);
+
+namespace detail {
+/// The Philox round kernels this CPU can run ("avx512", "avx2", "portable"; the first is
+/// the one used), and a batch of counters (w0[i], w1[i], w2[i], w3[i]) through one of
+/// them, in place. For tests: every kernel must give Random123's bits.
+std::vector<std::string> philox_kernels();
+void philox_batch(const std::string& kernel, std::uint32_t* w0, std::uint32_t* w1,
+                  std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
+                  const std::array<std::uint32_t, 2>& key);
+}  // namespace detail
 
 /// One normal of a stream (slow: one Philox call), for per-trial draws.
 double normal_at(const StreamAddress& address, std::uint64_t index);

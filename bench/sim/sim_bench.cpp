@@ -79,6 +79,26 @@ void BM_Normals(benchmark::State& state) {
 }
 BENCHMARK(BM_Normals);
 
+// 30 streams (10 triads) of 256 epochs, interleaved: the Monte-Carlo engine's layout.
+void BM_NormalsInterleaved(benchmark::State& state) {
+  const std::size_t ns = 30, count = 256;
+  std::vector<std::uint32_t> streams(ns);
+  for (std::size_t s = 0; s < ns; ++s)
+    streams[s] = sim::stream_id(sim::StreamKind::kWhite, static_cast<int>(s / 3), static_cast<int>(s % 3));
+  const std::size_t ld = 32;  // padded to whole lane groups, as the engine does
+  std::vector<float> z(ld * count);
+  std::uint64_t first = 0;
+  for (auto _ : state) {
+    sim::fill_normals_interleaved(1, 2, streams.data(), ns, first, count, z.data(), ld);
+    first += count;
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.counters["ns_per_normal"] = benchmark::Counter(
+      static_cast<double>(ns * count),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_NormalsInterleaved);
+
 void BM_AllanOctave(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   std::vector<double> y(n);

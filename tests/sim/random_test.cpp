@@ -21,6 +21,35 @@ TEST_CASE("random: philox4x32_10 is Random123's philox4x32 (10 rounds)", "[sim][
   }
 }
 
+TEST_CASE("random: every Philox kernel of this CPU gives Random123's bits", "[sim][random][determinism]") {
+  const std::vector<std::string> kernels = detail::philox_kernels();
+  REQUIRE(kernels.back() == "portable");
+  const std::size_t n = 67;  // not a multiple of 16 or 8: the scalar tail runs too
+  for (const std::string& k : kernels) {
+    INFO("kernel " << k);
+    std::vector<std::uint32_t> w0(n), w1(n), w2(n), w3(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto t = static_cast<std::uint32_t>(i);
+      w0[i] = 0xFFFFFFF0u + t;  // wraps: exercises the high words
+      w1[i] = 977u * t;
+      w2[i] = t ^ 0xA5A5A5A5u;
+      w3[i] = 0x80000000u | t;
+    }
+    const std::array<std::uint32_t, 2> key = {0xDEADBEEFu, 0x01234567u};
+    const auto c0 = w0, c1 = w1, c2 = w2, c3 = w3;
+    detail::philox_batch(k, w0.data(), w1.data(), w2.data(), w3.data(), n, key);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto ref = philox4x32_10({c0[i], c1[i], c2[i], c3[i]}, key);
+      REQUIRE(w0[i] == ref[0]);
+      REQUIRE(w1[i] == ref[1]);
+      REQUIRE(w2[i] == ref[2]);
+      REQUIRE(w3[i] == ref[3]);
+    }
+  }
+  CHECK_THROWS_AS(detail::philox_batch("sse9", nullptr, nullptr, nullptr, nullptr, 0, {0, 0}),
+                  gyroarray::InvalidInput);
+}
+
 TEST_CASE("random: vectorised block normals equal scalar Box-Muller of Philox bit for bit",
           "[sim][random][determinism]") {
   const StreamAddress a{0x0123456789ABCDEFull, 42, stream_id(StreamKind::kWhite, 3, 2)};
@@ -37,6 +66,32 @@ TEST_CASE("random: vectorised block normals equal scalar Box-Muller of Philox bi
       const int lane = static_cast<int>(idx % 4);
       const auto pair = lane < 2 ? box_muller(w[0], w[1]) : box_muller(w[2], w[3]);
       REQUIRE(z[i] == pair[static_cast<std::size_t>(lane % 2)]);
+    }
+  }
+}
+
+TEST_CASE("random: interleaved multi-stream normals equal fill_normals of each stream",
+          "[sim][random][determinism]") {
+  const std::uint64_t seed = 0xFEDCBA9876543210ull;
+  const std::uint32_t trial = 77;
+  // 1, 16, 30 and 37 streams (partial lane groups), odd starts and lengths, tight and
+  // padded leading dimensions.
+  for (std::size_t ns : {1u, 16u, 30u, 37u}) {
+    std::vector<std::uint32_t> streams(ns);
+    for (std::size_t s = 0; s < ns; ++s)
+      streams[s] = stream_id(StreamKind::kWhite, static_cast<int>(s / 3), static_cast<int>(s % 3));
+    for (std::uint64_t first : {0ull, 3ull, 256ull, 4097ull}) {
+      for (std::size_t count : {1u, 5u, 256u, 259u}) {
+        for (std::size_t ld : {ns, ns + 3, (ns + 15) / 16 * 16}) {
+          std::vector<float> out(count * ld, -99.0f);
+          fill_normals_interleaved(seed, trial, streams.data(), ns, first, count, out.data(), ld);
+          for (std::size_t s = 0; s < ns; ++s) {
+            std::vector<float> ref(count);
+            fill_normals({seed, trial, streams[s]}, first, count, ref.data());
+            for (std::size_t j = 0; j < count; ++j) REQUIRE(out[j * ld + s] == ref[j]);
+          }
+        }
+      }
     }
   }
 }
