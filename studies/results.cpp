@@ -1,9 +1,17 @@
 #include "studies/results.hpp"
 
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/types.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <csignal>
+
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -122,6 +130,23 @@ std::string temp_path_for(const std::string& path) {
   return path + ".tmp." + std::to_string(::getpid());
 }
 
+// Test hook (tests/studies/kill_test.sh): GYROARRAY_TEST_PAUSE_BEFORE_RENAME=S holds a
+// finished temporary for S seconds before the rename, so a kill can land mid-write.
+void pause_before_rename_for_tests() {
+  if (const char* s = std::getenv("GYROARRAY_TEST_PAUSE_BEFORE_RENAME"))
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(s)));
+}
+
+// Pushes a closed file's data to the disk before it is renamed into place, so that a
+// crash of the machine cannot leave a renamed but empty file.
+void sync_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw std::runtime_error("cannot reopen '" + path + "' to sync it");
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) throw std::runtime_error("fsync of '" + path + "' failed");
+}
+
 }  // namespace
 
 void write_hdf5_atomic(const std::string& path, const Group& root) {
@@ -134,6 +159,8 @@ void write_hdf5_atomic(const std::string& path, const Group& root) {
       write_group(g, root);
       file.flush(H5F_SCOPE_GLOBAL);
     }
+    sync_file(tmp);
+    pause_before_rename_for_tests();
     std::filesystem::rename(tmp, path);
   } catch (const H5::Exception& e) {
     std::remove(tmp.c_str());
@@ -167,12 +194,41 @@ void write_text_atomic(const std::string& path, const std::string& text) {
       throw std::runtime_error("writing '" + path + "': cannot write the temporary file");
     }
   }
+  try {
+    sync_file(tmp);
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("writing '" + path + "': " + e.what());
+  }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
     throw std::runtime_error("writing '" + path + "': " + ec.message());
   }
+}
+
+std::vector<std::string> remove_stale_temp_files(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> removed;
+  const fs::path p(path);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  const std::string prefix = p.filename().string() + ".tmp.";
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) continue;
+    const long pid = std::stol(digits);
+    // Still being written by a live process (kill(pid, 0) succeeds or is not permitted)?
+    if (pid == static_cast<long>(::getpid()) ||
+        ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM)
+      continue;
+    std::error_code rm;
+    if (fs::remove(it->path(), rm)) removed.push_back(it->path().string());
+  }
+  return removed;
 }
 
 std::string to_csv(const std::vector<std::string>& header,

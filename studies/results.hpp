@@ -44,6 +44,9 @@ Group read_hdf5(const std::string& path);
 
 /// Writes text to `path` atomically (temporary + rename).
 void write_text_atomic(const std::string& path, const std::string& text);
+/// Removes temporaries `<path>.tmp.<pid>` left by a killed writer (pid no longer alive);
+/// returns the removed paths.
+std::vector<std::string> remove_stale_temp_files(const std::string& path);
 
 /// CSV with a header row; values quoted when they contain a comma, quote or newline.
 std::string to_csv(const std::vector<std::string>& header,

@@ -319,6 +319,10 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
   sum.csv_path = base.string() + ".csv";
   sum.partial_path = base.string() + ".h5.partial";
   sum.total = study.runs.size();
+  // A run killed while writing (SIGKILL, power loss) leaves its temporary file behind;
+  // the files it replaces were never touched.
+  for (const std::string* p : {&sum.hdf5_path, &sum.csv_path, &sum.partial_path})
+    for (std::string& stale : remove_stale_temp_files(*p)) sum.removed_temporaries.push_back(std::move(stale));
   std::string started = utc_now_iso8601();
 
   std::vector<RunOutput> outputs(study.runs.size());

@@ -112,6 +112,7 @@ struct StudyRunSummary {
   std::size_t total = 0, executed = 0, reused = 0;
   bool complete = false;
   double seconds = 0.0;
+  std::vector<std::string> removed_temporaries;  ///< stale temporaries of a killed run
   std::vector<std::string> tables;  ///< readable table per run, in index order
   /// CSV summary columns per run point, in index order.
   std::vector<std::vector<std::pair<std::string, std::string>>> summaries;

@@ -33,6 +33,7 @@ struct RunArgs {
   bool json = false;
   bool quiet = false;
   bool reduced = false;
+  double checkpoint_s = 5.0;
 };
 
 class ProgressBar {
@@ -89,6 +90,7 @@ void run_command(const RunArgs& a, const RunHooks& hooks = {}) {
   opt.out_dir = a.out;
   opt.threads = a.threads;
   opt.resume = !a.no_resume;
+  opt.checkpoint_interval_s = a.checkpoint_s;
   ProgressBar bar(!a.quiet && stderr_is_terminal());
   std::size_t current_done = 0;
   opt.on_run_done = [&](std::size_t done, std::size_t total, const std::string& id) {
@@ -108,6 +110,10 @@ void run_command(const RunArgs& a, const RunHooks& hooks = {}) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (hooks.after_run) hooks.after_run(s);
+  if (!a.quiet)
+    for (const std::string& t : s.removed_temporaries)
+      std::fprintf(stderr, "gyroarray: removed %s, left by a run that was killed while writing\n",
+                   t.c_str());
   if (!s.complete) {
     std::fprintf(stderr,
                  "gyroarray: interrupted after %zu of %zu run points; finished runs kept in %s; "
@@ -227,6 +233,10 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--out", a->out, "output directory")->capture_default_str();
   cmd->add_option("--threads", a->threads, "OpenMP threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--seed", a->seed, "override the study's seed (integer >= 0)");
+  cmd->add_option("--checkpoint-s", a->checkpoint_s,
+                  "write finished run points to <out>/<study>.h5.partial at most this often [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--plot", a->plot, "make PNG figures with scripts/plot_study.py");
   cmd->add_flag("--no-resume", a->no_resume, "ignore a partial file and start again");
   cmd->add_flag("--dry-run", a->dry_run, "validate and list run points, run nothing");

@@ -3,10 +3,11 @@
 # plain run, plus a fault and a resume test (label mpi; docs/mpi.md).
 gyroarray_add_tests(split_tests SOURCES split_test.cpp DEPS gyroarray::studies)
 
-if(GYROARRAY_MPI)
-  add_executable(gyroarray_compare_results compare_results.cpp)
-  target_link_libraries(gyroarray_compare_results PRIVATE gyroarray::studies gyroarray_warnings)
+# Bit-for-bit comparison of two study results (also used by tests/studies/kill_test.sh).
+add_executable(gyroarray_compare_results compare_results.cpp)
+target_link_libraries(gyroarray_compare_results PRIVATE gyroarray::studies gyroarray_warnings)
 
+if(GYROARRAY_MPI)
   # Always allow oversubscription and root (CI: 2 cores, root; OpenMPI 4.1).
   set(GYROARRAY_MPIEXEC_ARGS --oversubscribe --allow-run-as-root)
   if(MPIEXEC_PREFLAGS)

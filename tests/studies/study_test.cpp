@@ -113,6 +113,26 @@ TEST_CASE("study: HDF5 round trip preserves every dataset, unit and attribute",
   CHECK(files == 1);
 }
 
+TEST_CASE("study: stale temporaries of dead writers are removed, live ones kept",
+          "[studies][hdf5]") {
+  TempDir tmp;
+  const std::string path = (tmp.path / "s.h5").string();
+  auto touch = [](const std::string& p) { std::ofstream(p) << "x"; };
+  // pid 999999999 is above Linux's pid_max (2^22), so no process has it.
+  const std::string dead = path + ".tmp.999999999";
+  const std::string alive = path + ".tmp." + std::to_string(::getpid());
+  const std::string other = path + ".tmp.notapid", unrelated = path + ".partial.tmp.999999999";
+  for (const auto& p : {dead, alive, other, unrelated}) touch(p);
+  const auto removed = remove_stale_temp_files(path);
+  REQUIRE(removed.size() == 1);
+  CHECK(removed[0] == dead);
+  CHECK_FALSE(fs::exists(dead));
+  CHECK(fs::exists(alive));
+  CHECK(fs::exists(other));
+  CHECK(fs::exists(unrelated));  // belongs to s.h5.partial, not to s.h5
+  CHECK(remove_stale_temp_files(path + ".partial").size() == 1);
+}
+
 TEST_CASE("study: a failed write leaves the previous file untouched", "[studies][hdf5]") {
   TempDir tmp;
   const std::string path = (tmp.path / "keep.h5").string();
