@@ -3,8 +3,11 @@
 // The work is done in studies/recorded/; this file parses options and prints.
 #include <fmt/format.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -617,7 +620,20 @@ struct FuseArgs {
   std::string sensors_file;
   std::string sigma = "std";
   std::string bias = "mean";
+  int window = 101;
   double calibration_s = 10.0;
+  std::string known_bias_file;
+  std::string known_bias_match = "name";
+  // motion-table reference (true body rate)
+  std::string reference;
+  int reference_time_col = 1;  // 1-based
+  std::string reference_time_name;
+  std::string reference_time_unit = "s";
+  std::string reference_cols;
+  std::string reference_names;
+  std::string reference_unit = "deg/s";
+  std::string reference_delimiter;
+  bool plot = false;
   int min_size = 1;
   int max_size = 0;
   std::string objective = "trace";
@@ -628,7 +644,9 @@ struct FuseArgs {
 
 std::string fusion_table(const FuseResult& res) {
   std::string t = fmt::format("selection: {}; objective per size: exhaustive search\n", res.description);
-  t += fmt::format("bias: {}; {} fused samples per axis\n", res.bias_note, res.samples);
+  t += fmt::format("bias ({}): {}; {} fused samples per axis\n", res.bias_method, res.bias_note,
+                   res.samples);
+  for (const std::string& n : res.notes) t += n + "\n";
   t += fmt::format("  {:>3}  {:<24} {:>30}  {:>30}  {:>9} {:>9}\n", "k", "recordings (1-based)",
                    "predicted 1-sigma x y z", "measured 1-sigma x y z", "IM pred", "IM meas");
   t += fmt::format("  {:>3}  {:<24} {:>30}  {:>30}  {:>9} {:>9}\n", "", "", "[deg/s]", "[deg/s]", "[%]", "[%]");
@@ -642,9 +660,12 @@ std::string fusion_table(const FuseResult& res) {
                      f.measured_sigma_dps(2), f.predicted_improvement_percent,
                      f.measured_improvement_percent);
   }
-  t += "  predicted: (H^T R^-1 H)^-1 (2.8) with R from the measured per-axis noise, times the bias\n"
-       "  factor; measured: std of the fused rate (2.6) (static recording: the rate error);\n"
-       "  IM (5.3) against the k = 1 optimum.\n";
+  t += fmt::format("  predicted: (H^T R^-1 H)^-1 (2.8) with R from the measured per-axis noise, times the bias\n"
+                   "  factor {:.9g}; measured: std of the fused error (2.6) {};\n"
+                   "  IM (5.3) against the k = 1 optimum.\n",
+                   res.variance_factor,
+                   res.reference.empty() ? "(static recording: the fused rate)"
+                                         : "(fused rate minus the reference)");
   return t;
 }
 
@@ -667,14 +688,63 @@ nlohmann::json to_json(const FuseResult& res) {
                   {"fused_mean_dps", v3(f.fused_mean_dps)},
                   {"predicted_mean_sigma_dps", f.predicted_mean_sigma_dps},
                   {"measured_mean_sigma_dps", f.measured_mean_sigma_dps},
+                  {"measured_mean_low_dps", f.measured_mean_low_dps},
+                  {"measured_mean_high_dps", f.measured_mean_high_dps},
                   {"predicted_improvement_percent", f.predicted_improvement_percent},
                   {"measured_improvement_percent", f.measured_improvement_percent}});
   }
-  return {{"description", res.description}, {"bias", res.bias_note}, {"samples", res.samples},
+  return {{"description", res.description},
+          {"bias", {{"method", res.bias_method},
+                    {"note", res.bias_note},
+                    {"window_points", res.window},
+                    {"calibration_epochs", res.calibration_epochs},
+                    {"variance_factor", res.variance_factor}}},
+          {"samples", res.samples},
+          {"record_samples", res.record_samples},
+          {"first_epoch", res.first_epoch},
+          {"first_time_s", std::isfinite(res.first_time_s) ? nlohmann::json(res.first_time_s)
+                                                           : nlohmann::json(nullptr)},
+          {"reference", res.reference.empty() ? nlohmann::json(nullptr) : nlohmann::json(res.reference)},
+          {"notes", res.notes},
           {"by_size", by}};
 }
 
+/// The motion-table log's import options: text, its own columns and units.
+ImportOptions reference_import_options(const FuseArgs& a) {
+  RecordedArgs r;
+  r.format = "text";
+  r.time_col = a.reference_time_name.empty() ? a.reference_time_col : 0;
+  r.time_name = a.reference_time_name;
+  r.time_unit = a.reference_time_unit;
+  r.rate_cols = a.reference_cols;
+  r.rate_names = a.reference_names;
+  r.delimiter = a.reference_delimiter;
+  if (a.reference_unit != "deg/s" && a.reference_unit != "rad/s")
+    throw InvalidInput("--reference-unit: expected deg/s or rad/s, got '" + a.reference_unit + "'");
+  if (a.reference_time_name.empty() && a.reference_time_col < 1)
+    throw InvalidInput("--reference-time-col: the reference needs a time column (>= 1)");
+  r.unit = a.reference_unit;
+  try {
+    return import_options(r);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(std::string("--reference: ") + e.what());
+  }
+}
+
 void run_fuse(const FuseArgs& a) {
+  if (a.plot && a.h5_out.empty())
+    throw InvalidInput("--plot: the figure is made from the HDF5 file; give --h5 FILE too");
+  // Bias options first: a bad name fails before any file is read.
+  FuseOptions fo;
+  set_fusion_bias(fo, a.bias);
+  fo.bias.window = a.window;
+  fo.calibration_s = a.calibration_s;
+  if (fo.bias.method == sim::BiasMethod::kKnown && !fo.record_mean && a.known_bias_file.empty())
+    throw InvalidInput("--bias known: give the biases with --known-bias FILE (the YAML of "
+                       "gyroarray characterize --yaml: bias_dps per axis)");
+  if (!a.known_bias_file.empty() && (fo.record_mean || fo.bias.method != sim::BiasMethod::kKnown))
+    throw InvalidInput("--known-bias: only used with --bias known (got --bias " + a.bias + ")");
+  const KnownBiasMatch match = parse_known_bias_match(a.known_bias_match);
   const Prepared p = prepare(a.rec);
   if (!a.force) fail_on_open_errors(p.report, "fuse");
   const std::vector<Recording>& recs = p.sync ? p.sync->recordings : p.report.recordings;
@@ -682,29 +752,30 @@ void run_fuse(const FuseArgs& a) {
   co.time_base = TimeBase::kUniformMean;
   co.rate_hz = a.rate;
   co.allan.tau_s = {};  // octaves; only the moments are used here
-  std::vector<Eigen::Vector3d> sigmas;
   std::vector<SensorCharacterization> chars = characterize(recs, co);
   if (a.sigma != "std" && a.sigma != "sheppard")
     throw InvalidInput("--sigma: expected std (measured std, quantization included) or sheppard");
   auto sigma_of = [&](const AxisCharacterization& ax) {
     return a.sigma == "sheppard" ? ax.sigma_dps : ax.moments.std;
   };
-  optim::SearchProblem problem;
-  if (!a.sensors_file.empty()) {
-    const geometry::SensorArray arr = studies::parse_array(studies::YNode::load_file(a.sensors_file));
-    std::vector<geometry::Sensor> sensors = arr.sensors();
-    if (sensors.size() != recs.size())
-      throw InvalidInput(fmt::format("--sensors: {} sensors for {} files (one file per sensor, in order)",
-                                     sensors.size(), recs.size()));
-    for (std::size_t i = 0; i < sensors.size(); ++i) {
-      if (static_cast<std::size_t>(sensors[i].axis_count()) != chars[i].axes.size())
-        throw InvalidInput(fmt::format("--sensors: sensor {} has {} axes, {} has {} channels", i + 1,
-                                       sensors[i].axis_count(), recs[i].source, chars[i].axes.size()));
-      for (std::size_t ax = 0; ax < chars[i].axes.size(); ++ax)
-        sensors[i].axes[ax].sigma_dps = sigma_of(chars[i].axes[ax]);
+  // The search problem, with each sensor's measured per-axis noise from `cs`.
+  auto build_problem = [&](const std::vector<SensorCharacterization>& cs) {
+    optim::SearchProblem problem;
+    if (!a.sensors_file.empty()) {
+      const geometry::SensorArray arr = studies::parse_array(studies::YNode::load_file(a.sensors_file));
+      std::vector<geometry::Sensor> sensors = arr.sensors();
+      if (sensors.size() != recs.size())
+        throw InvalidInput(fmt::format("--sensors: {} sensors for {} files (one file per sensor, in order)",
+                                       sensors.size(), recs.size()));
+      for (std::size_t i = 0; i < sensors.size(); ++i) {
+        if (static_cast<std::size_t>(sensors[i].axis_count()) != cs[i].axes.size())
+          throw InvalidInput(fmt::format("--sensors: sensor {} has {} axes, {} has {} channels", i + 1,
+                                         sensors[i].axis_count(), recs[i].source, cs[i].axes.size()));
+        for (std::size_t ax = 0; ax < cs[i].axes.size(); ++ax)
+          sensors[i].axes[ax].sigma_dps = sigma_of(cs[i].axes[ax]);
+      }
+      return listed_sensors_problem(sensors);
     }
-    problem = listed_sensors_problem(sensors);
-  } else {
     const geometry::Platform platform = geometry::platform_by_name(a.platform);
     std::vector<int> faces;
     if (a.testbed) {
@@ -721,39 +792,64 @@ void run_fuse(const FuseArgs& a) {
                                      faces.size(), recs.size()));
     std::vector<int> positions;
     for (double v : parse_number_list(a.positions, "--positions")) positions.push_back(static_cast<int>(v) - 1);
-    for (std::size_t i = 0; i < chars.size(); ++i) {
-      if (chars[i].axes.size() != 3)
+    std::vector<Eigen::Vector3d> sigmas;
+    for (std::size_t i = 0; i < cs.size(); ++i) {
+      if (cs[i].axes.size() != 3)
         throw InvalidInput(recs[i].source + ": a triad on a face needs 3 channels (x, y, z)");
-      sigmas.emplace_back(sigma_of(chars[i].axes[0]), sigma_of(chars[i].axes[1]), sigma_of(chars[i].axes[2]));
+      sigmas.emplace_back(sigma_of(cs[i].axes[0]), sigma_of(cs[i].axes[1]), sigma_of(cs[i].axes[2]));
     }
-    problem = optim::mapped_triads(platform, faces, positions, sigmas, a.reference_face - 1,
-                                   a.reference_position - 1);
+    return optim::mapped_triads(platform, faces, positions, sigmas, a.reference_face - 1,
+                                a.reference_position - 1);
+  };
+  optim::SearchProblem problem = build_problem(chars);
+  std::optional<Recording> reference;
+  if (!a.reference.empty()) {
+    // On a moving table the recorded std contains the motion: measure each sensor's noise
+    // on the recording minus the motion the reference explains (axis direction . rate).
+    reference = read_rate_reference(a.reference, reference_import_options(a));
+    const double rate = chars.empty() ? 0.0 : chars[0].rate_hz;
+    chars = characterize(subtract_reference(recs, problem, *reference, rate), co);
+    problem = build_problem(chars);
   }
-  FuseOptions fo;
-  fo.bias = parse_fusion_bias(a.bias);
-  fo.calibration_s = a.calibration_s;
   fo.rate_hz = chars.empty() ? 0.0 : chars[0].rate_hz;
   fo.min_size = a.min_size;
   fo.max_size = a.max_size;
   fo.objective.kind = optim::objective_kind_from_string(a.objective);
   fo.confidence = a.confidence;
-  const FuseResult res = fuse_recordings(recs, problem, fo);
+  if (!a.known_bias_file.empty()) fo.known_bias_dps = known_biases_from_noise_yaml(a.known_bias_file, recs, match);
+  const FuseResult res = fuse_recordings(recs, problem, fo, reference ? &*reference : nullptr);
   if (!a.csv_out.empty()) write_text_file(a.csv_out, fusion_csv(res));
   if (!a.h5_out.empty()) write_fusion_hdf5(a.h5_out, res);
   if (!a.svg_out.empty())
     write_text_file(a.svg_out, fusion_svg(res, fmt::format("{} recorded sensors: fused 1-sigma against k",
                                                            recs.size())));
+  // --plot: scripts/plot_fusion.py makes <h5 without extension>.png from the HDF5 file,
+  // after the report is printed (its "wrote" line goes to stderr under --json).
+  auto plot = [&] {
+    if (!a.plot) return;
+    std::string png = a.h5_out;
+    const auto dot = png.find_last_of('.');
+    const auto slash = png.find_last_of('/');
+    if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) png.resize(dot);
+    png += ".png";
+    const std::string cmd = fmt::format("/usr/bin/python3 \"{}/scripts/plot_fusion.py\" \"{}\" --out \"{}\"{}",
+                                        GYROARRAY_SOURCE_DIR, a.h5_out, png, a.rec.json ? " 1>&2" : "");
+    if (std::system(cmd.c_str()) != 0)
+      throw std::runtime_error("--plot: the plotting script failed: " + cmd);
+  };
   if (a.rec.json) {
     nlohmann::json j = {{"check", to_json(p.report)}, {"fusion", to_json(res)}};
     j.update(offsets_json(p));
     print(j.dump(2) + "\n");
+    plot();
     return;
   }
   std::string t = fmt::format("data check: {} error(s) ({} open), {} warning(s); policy {}\n",
                               p.report.count(Severity::kError), p.report.open_errors(),
                               p.report.count(Severity::kWarning), to_string(p.report.policy));
   t += offsets_table(p);
-  t += "measured noise (" + std::string(a.sigma == "sheppard" ? "Sheppard-corrected sigma" : "std") + ") per sensor axis [deg/s]:\n";
+  t += "measured noise (" + std::string(a.sigma == "sheppard" ? "Sheppard-corrected sigma" : "std") +
+       (reference ? " of the recording minus the reference motion" : "") + ") per sensor axis [deg/s]:\n";
   for (std::size_t i = 0; i < chars.size(); ++i) {
     t += fmt::format("  {:>3} {:<30}", i + 1, chars[i].sensor);
     for (const auto& ax : chars[i].axes) t += fmt::format(" {}={:.5g}", ax.channel, sigma_of(ax));
@@ -763,6 +859,7 @@ void run_fuse(const FuseArgs& a) {
   for (const auto* f : {&a.csv_out, &a.h5_out, &a.svg_out})
     if (!f->empty()) t += "wrote " + *f + "\n";
   print(t);
+  plot();
 }
 
 }  // namespace
@@ -833,6 +930,8 @@ void add_recorded_commands(CLI::App& app) {
       "  gyroarray fuse --format razor gyro_{1..12}.txt --testbed --sync index\n"
       "  gyroarray fuse a.csv b.csv c.csv --time-col 1 --faces 1,14,13 --sync resample\n"
       "  gyroarray fuse s1.txt s2.txt --sensors my_array.yaml --bias calibration --calibration 30\n"
+      "  gyroarray fuse g1.csv g2.csv g3.csv --time-col 1 --testbed --sync index --bias known "
+      "--known-bias noise.yaml --reference table.csv --h5 fuse.h5 --plot\n"
       "See docs/recorded.md.");
   add_recorded_options(fu, fargs->rec);
   auto* geo = "Geometry";
@@ -858,9 +957,22 @@ void add_recorded_commands(CLI::App& app) {
                  "sheppard")
       ->capture_default_str()->group(fus);
   fu->add_option("--rate", fargs->rate, "sample rate [Hz] (0 = mean rate of the time column)")->group(fus);
-  fu->add_option("--bias", fargs->bias, "bias removal: none, mean (record mean) or calibration")
+  fu->add_option("--bias", fargs->bias,
+                 "bias removal (sim module): mean (each channel's record mean, factor 1 - 1/N), "
+                 "none, known (--known-bias), calibration (first --calibration s, factor 1 + 1/Nc), "
+                 "moving-average or moving-average-centred (--window M, factor 1 - 1/M)")
       ->capture_default_str()->group(fus);
-  fu->add_option("--calibration", fargs->calibration_s, "calibration window [s] (--bias calibration)")
+  fu->add_option("--window", fargs->window, "moving-average window M [points] (odd for the centred one)")
+      ->capture_default_str()->group(fus);
+  fu->add_option("--calibration", fargs->calibration_s,
+                 "calibration window [s] (--bias calibration; epochs = round(s x rate))")
+      ->capture_default_str()->group(fus);
+  fu->add_option("--known-bias", fargs->known_bias_file,
+                 "--bias known: measured-noise YAML of gyroarray characterize --yaml (bias_dps per axis)")
+      ->check(CLI::ExistingFile)->group(fus);
+  fu->add_option("--known-bias-match", fargs->known_bias_match,
+                 "pair the YAML's sensors with the files: name (sensor name = file's sensor label) or "
+                 "order (i-th sensor = i-th file); axes always by channel name")
       ->capture_default_str()->group(fus);
   fu->add_option("--min-size", fargs->min_size, "smallest k")->capture_default_str()->group(fus);
   fu->add_option("--max-size", fargs->max_size, "largest k (0 = all)")->capture_default_str()->group(fus);
@@ -871,6 +983,31 @@ void add_recorded_commands(CLI::App& app) {
   fu->add_option("--csv", fargs->csv_out, "write one CSV row per k here")->group(fus);
   fu->add_option("--h5", fargs->h5_out, "write the results and fused rates as HDF5 here")->group(fus);
   fu->add_option("--svg", fargs->svg_out, "write the figure (1-sigma against k) as SVG here")->group(fus);
+  fu->add_flag("--plot", fargs->plot,
+               "make a PNG figure (1-sigma against k, error series of the largest k) beside the "
+               "--h5 file with scripts/plot_fusion.py")
+      ->group(fus);
+  auto* ref = "Reference (motion-table log of the true body rate)";
+  fu->add_option("--reference", fargs->reference,
+                 "text/CSV file: a time column and the body rates x, y, z; the fused error is then "
+                 "the fused rate minus this rate, interpolated onto the recordings' times")
+      ->check(CLI::ExistingFile)->group(ref);
+  fu->add_option("--reference-time-col", fargs->reference_time_col, "its time column, 1-based")
+      ->capture_default_str()->group(ref);
+  fu->add_option("--reference-time-name", fargs->reference_time_name, "its time column by header name")
+      ->group(ref);
+  fu->add_option("--reference-time-unit", fargs->reference_time_unit, "its time unit: s or ms")
+      ->capture_default_str()->group(ref);
+  fu->add_option("--reference-cols", fargs->reference_cols,
+                 "its body-rate columns x,y,z, 1-based (default: all but the time column)")
+      ->group(ref);
+  fu->add_option("--reference-names", fargs->reference_names, "its body-rate columns by header name")
+      ->group(ref);
+  fu->add_option("--reference-unit", fargs->reference_unit, "its rate unit: deg/s or rad/s")
+      ->capture_default_str()->group(ref);
+  fu->add_option("--reference-delimiter", fargs->reference_delimiter,
+                 "its delimiter: one character, tab, space (default: auto)")
+      ->group(ref);
   fu->add_flag("--force", fargs->force, "fuse even when error findings stay open")->group(fus);
   fu->callback([fargs] { run_fuse(*fargs); });
 }

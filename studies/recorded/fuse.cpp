@@ -9,35 +9,238 @@
 
 #include "geometry/array.hpp"
 #include "geometry/errors.hpp"
+#include "studies/recorded/sync.hpp"
+#include "studies/yaml_util.hpp"
 
 namespace gyroarray::recorded {
 
-FusionBias parse_fusion_bias(const std::string& text) {
-  if (text == "none") return FusionBias::kNone;
-  if (text == "mean") return FusionBias::kRecordMean;
-  if (text == "calibration") return FusionBias::kCalibrationWindow;
-  throw InvalidInput("bias '" + text + "': expected none, mean or calibration");
+namespace {
+
+/// Time of every epoch of the recordings [s]: the first recording's time column, else
+/// epoch / rate_hz; empty when neither is known.
+std::vector<double> epoch_times(const Recording& first, double rate_hz) {
+  if (first.time_s) return *first.time_s;
+  std::vector<double> t;
+  if (rate_hz > 0.0) {
+    t.resize(first.size());
+    for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) / rate_hz;
+  }
+  return t;
 }
 
-std::string to_string(FusionBias bias) {
-  switch (bias) {
-    case FusionBias::kNone: return "none";
-    case FusionBias::kRecordMean: return "mean";
-    case FusionBias::kCalibrationWindow: return "calibration";
+void check_reference(const Recording& reference) {
+  if (!reference.time_s || reference.channels.size() != 3 || reference.time_s->size() < 2)
+    throw InvalidInput("reference " + reference.source +
+                       ": expected a time column and 3 body-rate channels (read_rate_reference)");
+}
+
+/// The reference body rate [axis][sample] at the times `t` (increasing), by linear
+/// interpolation; throws naming the span the reference does not cover.
+std::vector<std::vector<double>> reference_at(const Recording& reference, const std::vector<double>& t,
+                                              const std::string& what) {
+  check_reference(reference);
+  const std::vector<double>& tr = *reference.time_s;
+  const double t0 = t.front(), t1 = t.back();
+  const double slack = 1e-9 * std::max({1.0, std::abs(t0), std::abs(t1)});
+  if (tr.front() > t0 + slack || tr.back() < t1 - slack) {
+    std::string missing;
+    if (tr.front() > t0 + slack) missing += fmt::format("[{:.6f}, {:.6f}) s at the start", t0, tr.front());
+    if (tr.back() < t1 - slack)
+      missing += fmt::format("{}({:.6f}, {:.6f}] s at the end", missing.empty() ? "" : " and ", tr.back(), t1);
+    throw InvalidInput(fmt::format("reference {} covers [{:.6f}, {:.6f}] s but {} spans [{:.6f}, {:.6f}] s: "
+                                   "missing {}",
+                                   reference.source, tr.front(), tr.back(), what, t0, t1, missing));
   }
-  return "?";
+  std::vector<std::vector<double>> out;
+  for (const Channel& ch : reference.channels) out.push_back(interpolate_linear(tr, ch.rate_dps, t));
+  return out;
+}
+
+}  // namespace
+
+void set_fusion_bias(FuseOptions& options, const std::string& name) {
+  if (name == "mean") {
+    options.record_mean = true;
+    return;
+  }
+  try {
+    options.bias.method = sim::parse_bias_method(name);
+  } catch (const InvalidInput&) {
+    throw InvalidInput("bias '" + name + "': expected one of " + fusion_bias_choices());
+  }
+  options.record_mean = false;
+}
+
+std::string fusion_bias_choices() { return "mean, " + sim::bias_method_choices(); }
+
+std::string FuseOptions::bias_name() const {
+  return record_mean ? std::string("mean") : sim::to_string(bias.method);
+}
+
+sim::BiasRemovalOptions FuseOptions::removal() const {
+  sim::BiasRemovalOptions r = bias;
+  if (record_mean) {
+    r.method = sim::BiasMethod::kKnown;  // with the record means as the known biases
+  } else if (bias.method == sim::BiasMethod::kCalibrationWindow && calibration_s > 0.0) {
+    r.calibration_epochs = std::llround(calibration_s * rate_hz);
+  }
+  return r;
+}
+
+double FuseOptions::variance_factor(std::int64_t epochs) const {
+  // var(x - mean of all N) = sigma^2 (1 - 1/N): the mean contains x itself.
+  if (record_mean) return 1.0 - 1.0 / static_cast<double>(epochs);
+  return removal().white_variance_factor();
 }
 
 void FuseOptions::validate() const {
-  if (bias == FusionBias::kCalibrationWindow && !(calibration_s > 0.0))
-    throw InvalidInput("calibration_s: expected a window > 0 s");
-  if (bias == FusionBias::kCalibrationWindow && !(rate_hz > 0.0))
-    throw InvalidInput("rate_hz: the calibration window needs the sample rate (> 0 Hz)");
+  if (!record_mean) {
+    if (bias.method == sim::BiasMethod::kCalibrationWindow) {
+      if (!(calibration_s >= 0.0) || !std::isfinite(calibration_s))
+        throw InvalidInput("calibration_s: expected a window >= 0 s (0 = bias.calibration_epochs)");
+      if (calibration_s > 0.0 && !(rate_hz > 0.0))
+        throw InvalidInput("rate_hz: the calibration window in seconds needs the sample rate (> 0 Hz)");
+      if (calibration_s > 0.0 && std::llround(calibration_s * rate_hz) < 1)
+        throw InvalidInput(fmt::format("calibration_s: {:g} s at {:g} Hz is less than one sample",
+                                       calibration_s, rate_hz));
+      if (calibration_s == 0.0 && bias.calibration_epochs < 1)
+        throw InvalidInput("calibration_s: expected a window > 0 s (or bias.calibration_epochs >= 1)");
+    }
+    if (bias.method == sim::BiasMethod::kKnown && known_bias_dps.empty())
+      throw InvalidInput("known_bias_dps: bias method known needs the bias of every channel");
+    removal().validate();
+  }
+  if (!(rate_hz >= 0.0) || !std::isfinite(rate_hz)) throw InvalidInput("rate_hz: expected >= 0 Hz (0 = unknown)");
   if (min_size < 1) throw InvalidInput("min_size: expected >= 1");
   if (max_size != 0 && max_size < min_size) throw InvalidInput("max_size: expected >= min_size (0 = all)");
   if (!(confidence > 0.0 && confidence < 1.0)) throw InvalidInput("confidence: expected a value in (0, 1)");
   if (threads < 0) throw InvalidInput("threads: expected >= 0");
   objective.validate();
+}
+
+KnownBiasMatch parse_known_bias_match(const std::string& text) {
+  if (text == "name") return KnownBiasMatch::kByName;
+  if (text == "order") return KnownBiasMatch::kByOrder;
+  throw InvalidInput("known-bias match '" + text + "': expected name or order");
+}
+
+std::vector<std::vector<double>> known_biases_from_noise_yaml(const std::string& path,
+                                                              const std::vector<Recording>& recordings,
+                                                              KnownBiasMatch match) {
+  const studies::YNode doc = studies::YNode::load_file(path);
+  const studies::YNode list = doc.required("measured_noise").required("sensors");
+  if (!list.is_sequence()) list.fail("expected a list of sensors (as gyroarray characterize --yaml writes)");
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < list.size(); ++i) names.push_back(list.at(i).required("name").as_string());
+  auto joined = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "'" : ", '") + x + "'";
+    return s.empty() ? std::string("none") : s;
+  };
+  if (match == KnownBiasMatch::kByOrder && list.size() != recordings.size())
+    list.fail(fmt::format("{} sensors for {} recordings (matched in order: one per file)", list.size(),
+                          recordings.size()));
+  std::vector<std::vector<double>> out;
+  for (std::size_t r = 0; r < recordings.size(); ++r) {
+    const Recording& rec = recordings[r];
+    std::size_t i = r;
+    if (match == KnownBiasMatch::kByName) {
+      const auto it = std::find(names.begin(), names.end(), rec.sensor);
+      if (it == names.end())
+        list.fail(fmt::format("no sensor named '{}' (recording {}, {}); the file has {}; if the names "
+                              "differ, pair the sensors by order (--known-bias-match order)",
+                              rec.sensor, r + 1, rec.source, joined(names)));
+      if (std::count(names.begin(), names.end(), rec.sensor) > 1)
+        list.fail(fmt::format("sensor name '{}' appears more than once", rec.sensor));
+      i = static_cast<std::size_t>(it - names.begin());
+    }
+    const studies::YNode s = list.at(i);
+    const studies::YNode axes_node = s.required("axes");
+    std::vector<std::string> axes;
+    for (std::size_t a = 0; a < axes_node.size(); ++a) axes.push_back(axes_node.at(a).as_string());
+    const studies::YNode bias_node = s.required("bias_dps");
+    const std::vector<double> bias = bias_node.as_doubles();
+    if (bias.size() != axes.size())
+      bias_node.fail(fmt::format("{} values for {} axes ({})", bias.size(), axes.size(), joined(axes)));
+    std::vector<double> b;
+    for (const Channel& ch : rec.channels) {
+      const auto it = std::find(axes.begin(), axes.end(), ch.name);
+      if (it == axes.end())
+        axes_node.fail(fmt::format("sensor '{}' has no axis '{}' (channel of {}); its axes are {}",
+                                   names[i], ch.name, rec.source, joined(axes)));
+      const std::size_t a = static_cast<std::size_t>(it - axes.begin());
+      if (!std::isfinite(bias[a])) bias_node.at(a).fail("expected a finite bias [deg/s]");
+      b.push_back(bias[a]);
+    }
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+Recording read_rate_reference(const std::string& path, const ImportOptions& options) {
+  ImportOptions io = options;
+  if (io.format == FileFormat::kAuto) io.format = FileFormat::kText;
+  const Imported im = [&] {
+    try {
+      return import_file(path, io);
+    } catch (const InvalidInput& e) {
+      const std::string what = e.what();
+      throw InvalidInput(what.find(path) == std::string::npos ? "reference " + path + ": " + what
+                                                              : "reference: " + what);
+    }
+  }();
+  for (const Finding& f : im.findings)
+    if (f.severity == Severity::kError)
+      throw InvalidInput(fmt::format("reference {}:{}: {} (the reference log must be clean)", path,
+                                     f.first_line, f.message));
+  const Recording& r = im.recording;
+  if (!r.time_s)
+    throw InvalidInput("reference " + path + ": no time column (give the reference's time column)");
+  if (r.channels.size() != 3)
+    throw InvalidInput(fmt::format("reference {}: {} rate columns, expected 3 (body x, y, z)", path,
+                                   r.channels.size()));
+  if (r.size() < 2) throw InvalidInput("reference " + path + ": fewer than 2 samples");
+  const std::vector<double>& t = *r.time_s;
+  for (std::size_t k = 1; k < t.size(); ++k)
+    if (!(t[k] > t[k - 1]))
+      throw InvalidInput(fmt::format("reference {}:{}: time {:.9g} s is not after {:.9g} s on line {} "
+                                     "(the reference times must increase)",
+                                     path, r.line[k], t[k], t[k - 1], r.line[k - 1]));
+  return r;
+}
+
+std::vector<Recording> subtract_reference(const std::vector<Recording>& recordings,
+                                          const optim::SearchProblem& problem,
+                                          const Recording& reference, double rate_hz) {
+  check_reference(reference);
+  std::vector<Recording> out;
+  for (std::size_t i = 0; i < recordings.size(); ++i) {
+    const Recording& r = recordings[i];
+    r.validate();
+    const auto site = std::find_if(problem.sites.begin(), problem.sites.end(),
+                                   [&](const optim::Site& s) { return s.sensor == static_cast<int>(i); });
+    if (site == problem.sites.end())
+      throw InvalidInput(fmt::format("subtract_reference: no site of the problem names recording {} ({})",
+                                     i + 1, r.source));
+    if (static_cast<int>(r.channels.size()) != site->sensor_model.axis_count())
+      throw InvalidInput(fmt::format("subtract_reference: {} has {} channels but its sensor '{}' has {} axes",
+                                     r.source, r.channels.size(), site->label,
+                                     site->sensor_model.axis_count()));
+    const std::vector<double> t = epoch_times(r, rate_hz);
+    if (t.empty())
+      throw InvalidInput("reference " + reference.source + ": " + r.source +
+                         " has no time column; give the sample rate (rate_hz)");
+    const std::vector<std::vector<double>> w = reference_at(reference, t, r.source);
+    Recording o = r;
+    for (std::size_t a = 0; a < o.channels.size(); ++a) {
+      const Eigen::Vector3d& s = site->sensor_model.axes[a].direction_body;
+      std::vector<double>& y = o.channels[a].rate_dps;
+      for (std::size_t k = 0; k < y.size(); ++k) y[k] -= s(0) * w[0][k] + s(1) * w[1][k] + s(2) * w[2][k];
+    }
+    o.quant_step_dps = 0.0;  // the difference is no longer on the grid of steps
+    out.push_back(std::move(o));
+  }
+  return out;
 }
 
 optim::SearchProblem listed_sensors_problem(const std::vector<geometry::Sensor>& sensors) {
@@ -57,7 +260,8 @@ optim::SearchProblem listed_sensors_problem(const std::vector<geometry::Sensor>&
 }
 
 FuseResult fuse_recordings(const std::vector<Recording>& recordings,
-                           const optim::SearchProblem& problem, const FuseOptions& options) {
+                           const optim::SearchProblem& problem, const FuseOptions& options,
+                           const Recording* reference) {
   options.validate();
   problem.validate();
   if (recordings.empty()) throw InvalidInput("fuse: no recordings");
@@ -78,47 +282,136 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
                                      r.source, r.channels.size(), s.label,
                                      s.sensor_model.axis_count()));
   }
+  const auto N = static_cast<std::int64_t>(n);
+  const sim::BiasRemovalOptions removal = options.removal();
+  try {
+    removal.validate(N);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(fmt::format("fuse: bias {}: {}", options.bias_name(), e.what()));
+  }
+  if (N - removal.leading_epochs() - removal.trailing_epochs() < 2)
+    throw InvalidInput(fmt::format("fuse: bias {} leaves {} of {} samples; at least 2 are needed",
+                                   options.bias_name(),
+                                   std::max<std::int64_t>(0, N - removal.leading_epochs() -
+                                                                 removal.trailing_epochs()),
+                                   n));
 
   FuseResult res;
   res.description = problem.description;
-  // Bias handling, per recorded channel.
-  std::size_t first = 0;
-  double factor = 1.0;  // variance factor of the processed noise
-  if (options.bias == FusionBias::kCalibrationWindow) {
-    first = static_cast<std::size_t>(std::llround(options.calibration_s * options.rate_hz));
-    if (first < 1 || first + 2 > n)
-      throw InvalidInput(fmt::format("calibration_s: {} s is {} samples of {}", options.calibration_s,
-                                     first, n));
-    // Subtracting the mean of Nc independent samples adds sigma^2 / Nc (as in sim).
-    factor = 1.0 + 1.0 / static_cast<double>(first);
-    res.bias_note = fmt::format("subtracted each channel's mean over the first {} samples ({:g} s); "
-                                "fused the remaining {} samples",
-                                first, options.calibration_s, n - first);
-  } else if (options.bias == FusionBias::kRecordMean) {
-    // var(x - mean of all N) = sigma^2 (1 - 1/N).
-    factor = 1.0 - 1.0 / static_cast<double>(n);
-    res.bias_note = "subtracted each channel's mean over the whole recording";
-  } else {
-    res.bias_note = "no bias removal: turn-on biases are fused with the noise";
-  }
-  std::vector<std::vector<std::vector<double>>> m(recordings.size());
+  res.record_samples = n;
+  res.bias_method = options.bias_name();
+  res.variance_factor = options.variance_factor(N);
+  if (sim::is_moving_average(removal.method)) res.window = removal.window;
+  if (removal.method == sim::BiasMethod::kCalibrationWindow) res.calibration_epochs = removal.calibration_epochs;
+
+  // All recorded channels, in recording order, through the sim module's bias removal.
+  std::vector<std::vector<double>> x;
+  std::vector<double> known;  // kKnown: one bias per channel of x
+  const bool given_bias = !options.record_mean && removal.method == sim::BiasMethod::kKnown;
+  if (given_bias && options.known_bias_dps.size() != recordings.size())
+    throw InvalidInput(fmt::format("known_bias_dps: biases for {} recordings given, expected {}",
+                                   options.known_bias_dps.size(), recordings.size()));
   for (std::size_t i = 0; i < recordings.size(); ++i) {
-    for (const Channel& ch : recordings[i].channels) {
-      double b = 0.0;
-      if (options.bias == FusionBias::kRecordMean) {
-        for (double v : ch.rate_dps) b += v;
-        b /= static_cast<double>(n);
-      } else if (options.bias == FusionBias::kCalibrationWindow) {
-        for (std::size_t k = 0; k < first; ++k) b += ch.rate_dps[k];
-        b /= static_cast<double>(first);
+    const Recording& r = recordings[i];
+    if (given_bias) {
+      const std::vector<double>& b = options.known_bias_dps[i];
+      if (b.size() != r.channels.size())
+        throw InvalidInput(fmt::format("known_bias_dps[{}]: {} biases for the {} channels of {}", i,
+                                       b.size(), r.channels.size(), r.source));
+      known.insert(known.end(), b.begin(), b.end());
+    }
+    for (const Channel& ch : r.channels) {
+      if (options.record_mean) {
+        double sum = 0.0;
+        for (double v : ch.rate_dps) sum += v;
+        known.push_back(sum / static_cast<double>(n));
       }
-      std::vector<double> y(ch.rate_dps.begin() + static_cast<long>(first), ch.rate_dps.end());
-      for (double& v : y) v -= b;
-      m[i].push_back(std::move(y));
+      x.push_back(ch.rate_dps);
     }
   }
-  const std::size_t nf = n - first;
+  sim::DebiasedSeries debiased = sim::remove_bias(x, removal, known);
+  x.clear();
+  const std::size_t nf = debiased.channels.empty() ? 0 : debiased.channels[0].size();
   res.samples = nf;
+  res.first_epoch = debiased.first_epoch;
+  std::vector<std::vector<const std::vector<double>*>> m(recordings.size());
+  {
+    std::size_t c = 0;
+    for (std::size_t i = 0; i < recordings.size(); ++i)
+      for (std::size_t j = 0; j < recordings[i].channels.size(); ++j) m[i].push_back(&debiased.channels[c++]);
+  }
+
+  const std::vector<double> t_all = epoch_times(recordings[0], options.rate_hz);
+  if (!t_all.empty()) {
+    res.time_s.assign(t_all.begin() + static_cast<long>(res.first_epoch),
+                      t_all.begin() + static_cast<long>(res.first_epoch) + static_cast<long>(nf));
+    res.first_time_s = res.time_s.front();
+  } else {
+    res.first_time_s = std::nan("");
+  }
+
+  // What the bias removal did.
+  const std::string span =
+      res.time_s.empty()
+          ? fmt::format("epochs {}..{}", res.first_epoch, res.first_epoch + static_cast<std::int64_t>(nf) - 1)
+          : fmt::format("epochs {}..{}, {:.6g}..{:.6g} s", res.first_epoch,
+                        res.first_epoch + static_cast<std::int64_t>(nf) - 1, res.time_s.front(),
+                        res.time_s.back());
+  if (options.record_mean) {
+    res.bias_note = fmt::format("subtracted each channel's mean over the whole recording ({} samples; "
+                                "variance factor 1 - 1/N)", n);
+  } else {
+    switch (removal.method) {
+      case sim::BiasMethod::kNone:
+        res.bias_note = "no bias removal: turn-on biases are fused with the noise";
+        break;
+      case sim::BiasMethod::kKnown:
+        res.bias_note = "subtracted the known bias of every channel (variance factor 1)";
+        break;
+      case sim::BiasMethod::kCalibrationWindow:
+        res.bias_note = fmt::format("subtracted each channel's mean over the first {} samples{} "
+                                    "(variance factor 1 + 1/Nc); fused the remaining {} samples",
+                                    removal.calibration_epochs,
+                                    options.calibration_s > 0.0 ? fmt::format(" ({:g} s)", options.calibration_s)
+                                                                : std::string(),
+                                    nf);
+        break;
+      case sim::BiasMethod::kMovingAverageCausal:
+        res.bias_note = fmt::format("subtracted the mean of the last M = {} samples, thesis (5.4) "
+                                    "(variance factor 1 - 1/M); the first {} samples give no output",
+                                    removal.window, removal.leading_epochs());
+        break;
+      case sim::BiasMethod::kMovingAverageCentred:
+        res.bias_note = fmt::format("subtracted the centred mean of M = {} samples (variance factor "
+                                    "1 - 1/M); {} samples at each end give no output",
+                                    removal.window, removal.leading_epochs());
+        break;
+    }
+  }
+  res.bias_note += "; fused " + span;
+
+  // Reference: the true body rate at the fused samples' times.
+  if (reference != nullptr) {
+    if (res.time_s.empty())
+      throw InvalidInput("fuse: reference " + reference->source +
+                         ": the recordings have no time column; give their sample rate (rate_hz)");
+    try {
+      res.reference_dps = reference_at(*reference, res.time_s, "the fused samples");
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(std::string("fuse: ") + e.what());
+    }
+    res.reference = reference->source;
+    res.notes.push_back(fmt::format("measured: fused rate minus the reference {} (linearly "
+                                    "interpolated onto the fused samples' times)",
+                                    reference->source));
+    if (sim::is_moving_average(removal.method))
+      res.notes.push_back("warning: moving-average de-biasing also removes the slow part of the "
+                          "motion (the fused error then contains it; prefer known or calibration "
+                          "with a moving table)");
+  } else {
+    res.notes.push_back("no reference: the true rate is taken as constant (static recording), so "
+                        "the fused rate after bias removal is the fused error");
+  }
 
   optim::SearchOptions so;
   so.min_size = options.min_size;
@@ -127,6 +420,7 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
   so.use_symmetry = problem.rotations_body.size() > 1;
   const optim::SearchSummary summary = optim::exhaustive_search(problem, options.objective, so);
 
+  const double factor = res.variance_factor;
   for (const optim::SizeResult& sr : summary.by_size) {
     FusedSize fs;
     fs.k = sr.size;
@@ -141,9 +435,10 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
       const optim::Site& s = problem.sites[static_cast<std::size_t>(site)];
       fs.recordings.push_back(s.sensor);
       fs.labels.push_back(s.label);
-      for (const auto& ch : m[static_cast<std::size_t>(s.sensor)]) rows.push_back(&ch);
+      for (const std::vector<double>* ch : m[static_cast<std::size_t>(s.sensor)]) rows.push_back(ch);
     }
     const int d = an.dimension;
+    fs.dimension = d;
     std::vector<std::vector<double>> fused(3, std::vector<double>(nf, 0.0));
     for (int a = 0; a < d; ++a)
       for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -153,10 +448,18 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
         for (std::size_t k = 0; k < nf; ++k) out[k] += f * y[k];  // (2.6)
       }
     fs.predicted_trace = an.trace * factor;
+    std::vector<double> err;
     for (int a = 0; a < d; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
       fs.predicted_sigma_dps(a) = an.sigma_axis_dps(a) * std::sqrt(factor);
+      const double* e = fused[ua].data();
+      if (!res.reference_dps.empty()) {  // the fused error against the true rate
+        err.resize(nf);
+        for (std::size_t k = 0; k < nf; ++k) err[k] = fused[ua][k] - res.reference_dps[ua][k];
+        e = err.data();
+      }
       sim::MomentAccumulator acc;
-      acc.add_block(fused[static_cast<std::size_t>(a)].data(), nf);
+      acc.add_block(e, nf);
       const sim::Moments mo = sim::moments(acc);
       fs.measured_sigma_dps(a) = mo.std;
       fs.fused_mean_dps(a) = mo.mean;
@@ -176,6 +479,8 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
     }
     fs.predicted_mean_sigma_dps = fs.predicted_sigma_dps.head(d).mean();
     fs.measured_mean_sigma_dps = fs.measured_sigma_dps.head(d).mean();
+    fs.measured_mean_low_dps = fs.measured_low_dps.head(d).mean();
+    fs.measured_mean_high_dps = fs.measured_high_dps.head(d).mean();
     res.by_size.push_back(fs);
     res.fused_rate_dps.push_back(std::move(fused));
   }
@@ -197,7 +502,8 @@ std::string fusion_csv(const FuseResult& result) {
       "predicted_sigma_y_dps,predicted_sigma_z_dps,measured_sigma_x_dps,measured_sigma_y_dps,"
       "measured_sigma_z_dps,measured_low_x_dps,measured_low_y_dps,measured_low_z_dps,"
       "measured_high_x_dps,measured_high_y_dps,measured_high_z_dps,predicted_mean_sigma_dps,"
-      "measured_mean_sigma_dps,predicted_improvement_percent,measured_improvement_percent\n";
+      "measured_mean_sigma_dps,predicted_improvement_percent,measured_improvement_percent,"
+      "measured_mean_low_dps,measured_mean_high_dps\n";
   for (const FusedSize& f : result.by_size) {
     std::string recs, labels;
     for (std::size_t i = 0; i < f.recordings.size(); ++i) {
@@ -209,9 +515,9 @@ std::string fusion_csv(const FuseResult& result) {
     for (const Eigen::Vector3d* v : {&f.predicted_sigma_dps, &f.measured_sigma_dps,
                                      &f.measured_low_dps, &f.measured_high_dps})
       c += fmt::format(",{:.9g},{:.9g},{:.9g}", (*v)(0), (*v)(1), (*v)(2));
-    c += fmt::format(",{:.9g},{:.9g},{:.6g},{:.6g}\n", f.predicted_mean_sigma_dps,
+    c += fmt::format(",{:.9g},{:.9g},{:.6g},{:.6g},{:.9g},{:.9g}\n", f.predicted_mean_sigma_dps,
                      f.measured_mean_sigma_dps, f.predicted_improvement_percent,
-                     f.measured_improvement_percent);
+                     f.measured_improvement_percent, f.measured_mean_low_dps, f.measured_mean_high_dps);
   }
   return c;
 }
@@ -229,8 +535,8 @@ std::string fusion_svg(const FuseResult& result, const std::string& title) {
                      W / 2, esc);
   if (result.by_size.empty()) return svg + "</svg>\n";
   // Mean over the body axes of the measured interval bounds.
-  auto lo = [](const FusedSize& f) { return f.measured_low_dps.mean(); };
-  auto hi = [](const FusedSize& f) { return f.measured_high_dps.mean(); };
+  auto lo = [](const FusedSize& f) { return f.measured_mean_low_dps; };
+  auto hi = [](const FusedSize& f) { return f.measured_mean_high_dps; };
   double ymin = 1e300, ymax = 0.0;
   for (const FusedSize& f : result.by_size) {
     ymin = std::min({ymin, f.predicted_mean_sigma_dps, lo(f)});
@@ -279,52 +585,108 @@ void write_fusion_hdf5(const std::string& path, const FuseResult& result) {
   H5::Exception::dontPrint();
   try {
     H5::H5File file(path, H5F_ACC_TRUNC);
-    const std::size_t K = result.by_size.size();
-    auto column = [&](H5::Group& g, const std::string& name, const std::vector<double>& v) {
+    auto units = [](H5::H5Object& obj, const std::string& u) {
+      H5::StrType st(H5::PredType::C_S1, std::max<std::size_t>(1, u.size()));
+      H5::Attribute at = obj.createAttribute("units", st, H5::DataSpace(H5S_SCALAR));
+      at.write(st, u);
+    };
+    auto attr = [](H5::H5Object& obj, const std::string& name, double v) {
+      H5::Attribute at = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
+      at.write(H5::PredType::NATIVE_DOUBLE, &v);
+    };
+    auto sattr = [](H5::H5Object& obj, const std::string& name, const std::string& v) {
+      H5::StrType st(H5::PredType::C_S1, std::max<std::size_t>(1, v.size()));
+      H5::Attribute at = obj.createAttribute(name, st, H5::DataSpace(H5S_SCALAR));
+      at.write(st, v);
+    };
+    auto column = [&](H5::Group& g, const std::string& name, const std::vector<double>& v,
+                      const std::string& u) {
       const hsize_t dims[1] = {v.size()};
       H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(1, dims));
       if (!v.empty()) ds.write(v.data(), H5::PredType::NATIVE_DOUBLE);
+      units(ds, u);
     };
+    auto matrix3 = [&](H5::Group& g, const std::string& name, const std::vector<std::vector<double>>& m) {
+      const std::size_t n = m.empty() ? 0 : m[0].size();
+      std::vector<double> buf(3 * n, 0.0);
+      for (std::size_t a = 0; a < 3 && a < m.size(); ++a)
+        for (std::size_t j = 0; j < n; ++j) buf[a * n + j] = m[a][j];
+      const hsize_t dims[2] = {3, n};
+      H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims));
+      if (n > 0) ds.write(buf.data(), H5::PredType::NATIVE_DOUBLE);
+      units(ds, "deg/s");
+    };
+    H5::Group root = file.openGroup("/");
+    sattr(root, "bias_method", result.bias_method);
+    sattr(root, "bias_note", result.bias_note);
+    attr(root, "window_points", result.window);
+    attr(root, "calibration_epochs", static_cast<double>(result.calibration_epochs));
+    attr(root, "variance_factor", result.variance_factor);
+    attr(root, "samples", static_cast<double>(result.samples));
+    attr(root, "record_samples", static_cast<double>(result.record_samples));
+    attr(root, "first_epoch", static_cast<double>(result.first_epoch));
+    attr(root, "first_time_s", result.first_time_s);
+    sattr(root, "reference", result.reference);
+    std::string notes;
+    for (const std::string& n : result.notes) notes += (notes.empty() ? "" : "\n") + n;
+    sattr(root, "notes", notes);
+    sattr(root, "description", result.description);
+    if (!result.time_s.empty()) column(root, "time_s", result.time_s, "s");
+    if (!result.reference_dps.empty()) matrix3(root, "reference_rate_dps", result.reference_dps);
+
+    const std::size_t K = result.by_size.size();
     H5::Group bys = file.createGroup("/by_size");
-    std::vector<double> k(K), pm(K), mm(K), pi(K), mi(K), tr(K);
-    std::vector<double> ps[3], ms[3];
+    std::vector<double> k(K), dim(K), pm(K), mm(K), ml(K), mh(K), pi(K), mi(K), tr(K);
+    std::vector<double> ps[3], ms[3], lo[3], hi[3], mean[3];
     for (std::size_t i = 0; i < K; ++i) {
       const FusedSize& f = result.by_size[i];
       k[i] = f.k;
+      dim[i] = f.dimension;
       pm[i] = f.predicted_mean_sigma_dps;
       mm[i] = f.measured_mean_sigma_dps;
+      ml[i] = f.measured_mean_low_dps;
+      mh[i] = f.measured_mean_high_dps;
       pi[i] = f.predicted_improvement_percent;
       mi[i] = f.measured_improvement_percent;
       tr[i] = f.predicted_trace;
       for (int a = 0; a < 3; ++a) {
         ps[a].push_back(f.predicted_sigma_dps(a));
         ms[a].push_back(f.measured_sigma_dps(a));
+        lo[a].push_back(f.measured_low_dps(a));
+        hi[a].push_back(f.measured_high_dps(a));
+        mean[a].push_back(f.fused_mean_dps(a));
       }
     }
-    column(bys, "k", k);
-    column(bys, "predicted_trace_dps2", tr);
-    column(bys, "predicted_mean_sigma_dps", pm);
-    column(bys, "measured_mean_sigma_dps", mm);
-    column(bys, "predicted_improvement_percent", pi);
-    column(bys, "measured_improvement_percent", mi);
+    column(bys, "k", k, "1");
+    column(bys, "dimension", dim, "1");
+    column(bys, "predicted_trace_dps2", tr, "(deg/s)^2");
+    column(bys, "predicted_mean_sigma_dps", pm, "deg/s");
+    column(bys, "measured_mean_sigma_dps", mm, "deg/s");
+    column(bys, "measured_mean_low_dps", ml, "deg/s");
+    column(bys, "measured_mean_high_dps", mh, "deg/s");
+    column(bys, "predicted_improvement_percent", pi, "%");
+    column(bys, "measured_improvement_percent", mi, "%");
     const char* ax[3] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) {
-      column(bys, std::string("predicted_sigma_") + ax[a] + "_dps", ps[a]);
-      column(bys, std::string("measured_sigma_") + ax[a] + "_dps", ms[a]);
+      column(bys, std::string("predicted_sigma_") + ax[a] + "_dps", ps[a], "deg/s");
+      column(bys, std::string("measured_sigma_") + ax[a] + "_dps", ms[a], "deg/s");
+      column(bys, std::string("measured_low_") + ax[a] + "_dps", lo[a], "deg/s");
+      column(bys, std::string("measured_high_") + ax[a] + "_dps", hi[a], "deg/s");
+      column(bys, std::string("fused_mean_") + ax[a] + "_dps", mean[a], "deg/s");
     }
     for (std::size_t i = 0; i < K; ++i) {
       const auto& fr = result.fused_rate_dps[i];
-      const std::size_t n = fr.empty() ? 0 : fr[0].size();
-      std::vector<double> buf(3 * n);
-      for (std::size_t a = 0; a < 3; ++a)
-        for (std::size_t j = 0; j < n; ++j) buf[a * n + j] = fr[a][j];
       H5::Group g = file.createGroup(fmt::format("/k{}", result.by_size[i].k));
-      const hsize_t dims[2] = {3, n};
-      H5::DataSet ds = g.createDataSet("fused_rate_dps", H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims));
-      if (n > 0) ds.write(buf.data(), H5::PredType::NATIVE_DOUBLE);
+      matrix3(g, "fused_rate_dps", fr);
+      if (!result.reference_dps.empty()) {
+        std::vector<std::vector<double>> err = fr;
+        for (std::size_t a = 0; a < err.size() && a < result.reference_dps.size(); ++a)
+          for (std::size_t j = 0; j < err[a].size(); ++j) err[a][j] -= result.reference_dps[a][j];
+        matrix3(g, "fused_error_dps", err);
+      }
       std::vector<double> recs;
       for (int r : result.by_size[i].recordings) recs.push_back(r + 1);
-      column(g, "recordings_1based", recs);
+      column(g, "recordings_1based", recs, "1");
     }
   } catch (const H5::Exception& e) {
     throw InvalidInput(path + ": HDF5 error writing the fusion result: " + e.getDetailMsg());

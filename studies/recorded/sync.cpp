@@ -71,6 +71,16 @@ std::vector<double> resample_uniform(const std::vector<double>& t, const std::ve
 
 }  // namespace
 
+std::vector<double> interpolate_linear(const std::vector<double>& t, const std::vector<double>& x,
+                                       const std::vector<double>& tq) {
+  if (t.empty() || t.size() != x.size())
+    throw InvalidInput(fmt::format("interpolate_linear: {} times for {} values", t.size(), x.size()));
+  std::vector<double> out(tq.size());
+  std::size_t cursor = 0;
+  for (std::size_t j = 0; j < tq.size(); ++j) out[j] = interp(t, x, tq[j], cursor);
+  return out;
+}
+
 SyncMode parse_sync_mode(const std::string& text) {
   if (text == "resample") return SyncMode::kResample;
   if (text == "index") return SyncMode::kSampleIndex;

@@ -77,6 +77,12 @@ struct SyncResult {
   std::vector<std::string> notes;
 };
 
+/// Linear interpolation of the samples (t, x) at the non-decreasing times `tq`, as
+/// synchronise() resamples (t strictly increasing; a query outside [t.front(), t.back()]
+/// gets the end value: check the coverage first).
+std::vector<double> interpolate_linear(const std::vector<double>& t, const std::vector<double>& x,
+                                       const std::vector<double>& tq);
+
 /// Aligns the recordings. Throws InvalidInput when they do not overlap, or resampling is
 /// asked for a file without a time column.
 SyncResult synchronise(const std::vector<Recording>& recordings, const SyncOptions& options = {});
