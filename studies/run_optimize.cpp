@@ -14,62 +14,83 @@
 
 namespace gyroarray::studies {
 
+const std::vector<std::string>& optimize_spec_keys() {
+  static const std::vector<std::string> keys = {
+      "n", "sensor", "sigma_dps", "sigmas_dps", "dimension", "fixed", "objective", "weights",
+      "faults", "algorithm", "starts", "max_evaluations", "polish", "elevation_min_deg",
+      "elevation_max_deg", "min_axis_angle_deg"};
+  return keys;
+}
+
+OptimizeSpec parse_optimize_spec(const YNode& run) {
+  OptimizeSpec spec;
+  const long long n = run.required("n").as_int();
+  if (n < 1 || n > 200) run["n"].fail("expected 1..200 free sensors");
+  spec.n = n;
+  const std::string sensor = run.get_choice("sensor", {"single_axis", "triad"}, "single_axis");
+  spec.sensor = sensor;
+  const std::string dim = run.get_choice("dimension", {"spatial", "planar"}, "spatial");
+  optim::GeometryProblem& gp = spec.problem;
+  gp.dimension = dim == "planar" ? geometry::Dimension::kPlanar : geometry::Dimension::kSpatial;
+  Eigen::Vector3d sig = Eigen::Vector3d::Constant(1.0);
+  const YNode sn = run["sigma_dps"];
+  if (sn.defined()) sig = sn.is_sequence() ? sn.as_vector3() : Eigen::Vector3d::Constant(sn.as_double());
+  if (!(sig.minCoeff() > 0)) sn.fail("expected sigma_dps > 0 deg/s");
+  spec.sigma_dps = sig;
+  std::vector<double> per_sensor;
+  if (run.has("sigmas_dps")) {
+    per_sensor = run["sigmas_dps"].as_doubles();
+    if (static_cast<long long>(per_sensor.size()) != n)
+      run["sigmas_dps"].fail(fmt::format("expected {} values (one per free sensor)", n));
+  }
+  for (long long i = 0; i < n; ++i) {
+    optim::FreeSensor fs;
+    fs.kind = sensor == "triad" ? optim::FreeKind::kTriad : optim::FreeKind::kSingleAxis;
+    fs.sigma_xyz_dps = per_sensor.empty() ? sig : Eigen::Vector3d::Constant(per_sensor[static_cast<std::size_t>(i)]);
+    fs.name = fmt::format("free {}", i + 1);
+    gp.free.push_back(fs);
+  }
+  if (run.has("fixed")) {
+    const YNode f = run["fixed"];
+    for (std::size_t i = 0; i < f.size(); ++i) gp.fixed.push_back(parse_sensor(f.at(i), ""));
+  }
+  gp.objective = parse_objective(run);
+  gp.min_elevation_deg = run.get_double("elevation_min_deg", -90.0);
+  gp.max_elevation_deg = run.get_double("elevation_max_deg", 90.0);
+  gp.min_axis_angle_deg = run.non_negative("min_axis_angle_deg", 0.0);
+  optim::OptimizeOptions& oo = spec.options;
+  try {
+    oo.algorithm = optim::algorithm_from_string(run.get_string("algorithm", "slsqp"));
+  } catch (const InvalidInput& e) {
+    run["algorithm"].fail(e.what());
+  }
+  const long long starts = run.get_int("starts", oo.starts);
+  if (starts < 1 || starts > 100000) run["starts"].fail("expected 1..100000");
+  oo.starts = static_cast<int>(starts);
+  const long long me = run.get_int("max_evaluations", oo.max_evaluations);
+  if (me < 1) run["max_evaluations"].fail("expected >= 1");
+  oo.max_evaluations = static_cast<int>(me);
+  oo.polish = run.get_bool("polish", true);
+  try {
+    gp.validate();
+    oo.validate();
+  } catch (const InvalidInput& e) {
+    run.fail(e.what());
+  }
+  return spec;
+}
+
 void register_optimize_kind() {
   register_run_kind("optimize", [](const YNode& run, const YNode&, PreparedRun& pr) {
-    run.expect_keys({"kind", "name", "sweep", "n", "sensor", "sigma_dps", "sigmas_dps",
-                     "dimension", "fixed", "objective", "weights", "faults", "algorithm",
-                     "starts", "max_evaluations", "polish", "elevation_min_deg",
-                     "elevation_max_deg", "min_axis_angle_deg", "compare_platform", "compare_cone"});
-    const long long n = run.required("n").as_int();
-    if (n < 1 || n > 200) run["n"].fail("expected 1..200 free sensors");
-    const std::string sensor = run.get_choice("sensor", {"single_axis", "triad"}, "single_axis");
-    const std::string dim = run.get_choice("dimension", {"spatial", "planar"}, "spatial");
-    optim::GeometryProblem gp;
-    gp.dimension = dim == "planar" ? geometry::Dimension::kPlanar : geometry::Dimension::kSpatial;
-    Eigen::Vector3d sig = Eigen::Vector3d::Constant(1.0);
-    const YNode sn = run["sigma_dps"];
-    if (sn.defined()) sig = sn.is_sequence() ? sn.as_vector3() : Eigen::Vector3d::Constant(sn.as_double());
-    if (!(sig.minCoeff() > 0)) sn.fail("expected sigma_dps > 0 deg/s");
-    std::vector<double> per_sensor;
-    if (run.has("sigmas_dps")) {
-      per_sensor = run["sigmas_dps"].as_doubles();
-      if (static_cast<long long>(per_sensor.size()) != n)
-        run["sigmas_dps"].fail(fmt::format("expected {} values (one per free sensor)", n));
-    }
-    for (long long i = 0; i < n; ++i) {
-      optim::FreeSensor fs;
-      fs.kind = sensor == "triad" ? optim::FreeKind::kTriad : optim::FreeKind::kSingleAxis;
-      fs.sigma_xyz_dps = per_sensor.empty() ? sig : Eigen::Vector3d::Constant(per_sensor[static_cast<std::size_t>(i)]);
-      fs.name = fmt::format("free {}", i + 1);
-      gp.free.push_back(fs);
-    }
-    if (run.has("fixed")) {
-      const YNode f = run["fixed"];
-      for (std::size_t i = 0; i < f.size(); ++i) gp.fixed.push_back(parse_sensor(f.at(i), ""));
-    }
-    gp.objective = parse_objective(run);
-    gp.min_elevation_deg = run.get_double("elevation_min_deg", -90.0);
-    gp.max_elevation_deg = run.get_double("elevation_max_deg", 90.0);
-    gp.min_axis_angle_deg = run.non_negative("min_axis_angle_deg", 0.0);
-    optim::OptimizeOptions oo;
-    try {
-      oo.algorithm = optim::algorithm_from_string(run.get_string("algorithm", "slsqp"));
-    } catch (const InvalidInput& e) {
-      run["algorithm"].fail(e.what());
-    }
-    const long long starts = run.get_int("starts", oo.starts);
-    if (starts < 1 || starts > 100000) run["starts"].fail("expected 1..100000");
-    oo.starts = static_cast<int>(starts);
-    const long long me = run.get_int("max_evaluations", oo.max_evaluations);
-    if (me < 1) run["max_evaluations"].fail("expected >= 1");
-    oo.max_evaluations = static_cast<int>(me);
-    oo.polish = run.get_bool("polish", true);
-    try {
-      gp.validate();
-      oo.validate();
-    } catch (const InvalidInput& e) {
-      run.fail(e.what());
-    }
+    std::vector<std::string> keys = {"kind", "name", "sweep", "compare_platform", "compare_cone"};
+    keys.insert(keys.end(), optimize_spec_keys().begin(), optimize_spec_keys().end());
+    run.expect_keys(keys);
+    const OptimizeSpec os = parse_optimize_spec(run);
+    const optim::GeometryProblem& gp = os.problem;
+    const optim::OptimizeOptions& oo = os.options;
+    const std::string& sensor = os.sensor;
+    const Eigen::Vector3d sig = os.sigma_dps;
+    const long long n = os.n;
     std::string compare = run.get_string("compare_platform", "");
     std::shared_ptr<optim::SearchProblem> cmp;
     if (!compare.empty()) {

@@ -14,6 +14,8 @@
 #include "studies/cli/cli_util.hpp"
 #include "studies/cli/commands.hpp"
 #include "studies/report.hpp"
+#include "studies/search_spec.hpp"
+#include "studies/yaml_util.hpp"
 
 namespace gyroarray::cli {
 namespace {
@@ -37,14 +39,15 @@ struct OptimizeArgs {
   double min_angle = 0.0;
   std::string fixed_file;
   std::string out_file;
+  std::string config;
   bool json = false;
 };
 
-void run_optimize(const OptimizeArgs& a) {
+// The problem and options from the flags.
+void problem_from_flags(const OptimizeArgs& a, optim::GeometryProblem& p, optim::OptimizeOptions& o) {
   using namespace optim;
   if (a.n < 1 || a.n > 200) throw InvalidInput("--n: expected 1..200 free sensors");
   if (!(a.sigma_dps > 0.0)) throw InvalidInput("--sigma: expected a value > 0 deg/s");
-  GeometryProblem p;
   p.dimension = a.planar ? geometry::Dimension::kPlanar : geometry::Dimension::kSpatial;
   std::vector<double> per_sensor;
   if (!a.sigmas.empty()) {
@@ -97,13 +100,35 @@ void run_optimize(const OptimizeArgs& a) {
   p.min_axis_angle_deg = a.min_angle;
   p.validate();
 
-  OptimizeOptions o;
   o.algorithm = algorithm_from_string(a.algorithm);
   o.starts = a.starts;
   o.seed = a.seed;
   o.max_evaluations = a.max_evals;
   o.validate();
+}
+
+void run_optimize(const OptimizeArgs& a) {
+  using namespace optim;
+  GeometryProblem p;
+  OptimizeOptions o;
+  if (a.config.empty()) {
+    problem_from_flags(a, p, o);
+  } else {
+    // The keys of a study's optimize run (docs/studies.md), plus seed.
+    const studies::YNode node = studies::YNode::load_file(a.config);
+    if (!node.is_map()) node.fail("expected a map of optimisation settings");
+    std::vector<std::string> keys = studies::optimize_spec_keys();
+    keys.push_back("seed");
+    node.expect_keys(keys);
+    studies::OptimizeSpec spec = studies::parse_optimize_spec(node);
+    p = std::move(spec.problem);
+    o = spec.options;
+    const long long seed = node.get_int("seed", static_cast<long long>(a.seed));
+    if (seed < 0) node["seed"].fail("expected an integer >= 0");
+    o.seed = static_cast<std::uint64_t>(seed);
+  }
   const OptimizeResult r = optimize_geometry(p, o);
+  const bool triads = !p.free.empty() && p.free[0].kind == FreeKind::kTriad;
 
   nlohmann::json out;
   out["objective"] = to_string(p.objective.kind);
@@ -128,7 +153,8 @@ void run_optimize(const OptimizeArgs& a) {
 
   std::string text = fmt::format(
       "optimize: {} free {} sensor(s){}{}, objective {}, algorithm {}, {} start(s), seed {}\n",
-      a.n, a.kind, a.planar ? " (planar)" : "",
+      p.free.size(), triads ? "triad" : "single-axis",
+      p.dimension == geometry::Dimension::kPlanar ? " (planar)" : "",
       p.fixed.empty() ? "" : fmt::format(" + {} fixed", p.fixed.size()),
       to_string(p.objective.kind), to_string(o.algorithm), r.starts.size(), o.seed);
   text += fmt::format("status: {}\n", r.status);
@@ -227,6 +253,11 @@ void add_optimize_command(CLI::App& app) {
                   "sensor-array YAML of sensors held fixed (docs/array_yaml.md)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out_file, "write the optimised array as sensor-array YAML");
+  cmd->add_option("--config", args->config,
+                  "YAML file with the settings of a study's optimize run (n, sensor, sigma_dps, "
+                  "objective, algorithm, starts, ...; docs/optim.md); combine only with --seed, "
+                  "--out, --json")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--json", args->json, "print JSON instead of tables");
   cmd->callback([args] { run_optimize(*args); });
 }

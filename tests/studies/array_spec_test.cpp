@@ -2,6 +2,7 @@
 
 #include "geometry/array.hpp"
 #include "studies/array_spec.hpp"
+#include "studies/search_spec.hpp"
 
 using namespace gyroarray;
 using namespace gyroarray::studies;
@@ -54,4 +55,36 @@ TEST_CASE("array yaml: bad entries point at the offending key", "[studies][array
                     Catch::Contains("did you mean 'sensors'?"));
   CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: axis, direction: [1, 0, 0], sigma_dps: 0}\n", "f.yaml")),
                     Catch::Contains("sigma_dps > 0"));
+}
+
+TEST_CASE("optimize spec: YAML of an optimize run or `optimize --config`", "[studies][optimize]") {
+  using namespace gyroarray;
+  const studies::YNode node = studies::YNode::load_string(
+      "n: 4\nsensor: triad\nsigma_dps: [0.03, 0.04, 0.06]\nobjective: logdet\nstarts: 3\n"
+      "max_evaluations: 500\nelevation_min_deg: -10\nmin_axis_angle_deg: 20\n",
+      "opt.yaml");
+  const studies::OptimizeSpec s = studies::parse_optimize_spec(node);
+  CHECK(s.n == 4);
+  CHECK(s.sensor == "triad");
+  REQUIRE(s.problem.free.size() == 4u);
+  CHECK(s.problem.free[0].kind == optim::FreeKind::kTriad);
+  CHECK(s.problem.free[3].sigma_xyz_dps == Eigen::Vector3d(0.03, 0.04, 0.06));
+  CHECK(s.problem.objective.kind == optim::ObjectiveKind::kLogDet);
+  CHECK(s.problem.min_elevation_deg == -10.0);
+  CHECK(s.problem.max_elevation_deg == 90.0);
+  CHECK(s.problem.min_axis_angle_deg == 20.0);
+  CHECK(s.options.starts == 3);
+  CHECK(s.options.max_evaluations == 500);
+
+  // Errors name the file, line and key.
+  CHECK_THROWS_WITH(studies::parse_optimize_spec(studies::YNode::load_string("n: 0\n", "a.yaml")),
+                    Catch::Contains("a.yaml:1") && Catch::Contains("1..200"));
+  CHECK_THROWS_WITH(studies::parse_optimize_spec(studies::YNode::load_string("sensor: triad\n", "b.yaml")),
+                    Catch::Contains("b.yaml") && Catch::Contains("n"));
+  CHECK_THROWS_WITH(
+      studies::parse_optimize_spec(studies::YNode::load_string("n: 3\nsigmas_dps: [1, 2]\n", "c.yaml")),
+      Catch::Contains("c.yaml:2") && Catch::Contains("expected 3 values"));
+  CHECK_THROWS_WITH(
+      studies::parse_optimize_spec(studies::YNode::load_string("n: 3\nalgorithm: simplex\n", "d.yaml")),
+      Catch::Contains("d.yaml:2") && Catch::Contains("simplex"));
 }
