@@ -255,71 +255,65 @@ void generate_blocks(std::uint32_t key0, std::uint32_t key1, std::uint32_t trial
   }
 }
 
-// The same generator with the lanes running over streams instead of blocks: for every
-// group of 16 streams and every block b of [block0, block0 + nblocks), Philox of the
-// counters {b, trial, streams[s]} and Box-Muller into 4 x 16 normals, handed to
-// put(b, g, z). Eight blocks go through together (128 lanes) so that the ten dependent
-// Philox rounds of different vectors overlap.
-template <class Put>
-__attribute__((always_inline)) inline void generate_streams_impl(
-    std::uint32_t key0, std::uint32_t key1, std::uint32_t trial, const std::uint32_t* streams,
-    std::size_t ngroups, std::uint64_t block0, std::size_t nblocks, Put put) {
-  constexpr std::size_t kLanes = 16, kStep = 8, kN = kLanes * kStep;
-  std::uint32_t k0s[kRounds], k1s[kRounds];
-  round_keys(key0, key1, k0s, k1s);
-  for (std::size_t g = 0; g < ngroups; ++g) {
-    const std::uint32_t* st = streams + g * kLanes;
-    for (std::size_t b0 = 0; b0 < nblocks; b0 += kStep) {
-      alignas(64) std::uint32_t w0[kN], w1[kN], w2[kN], w3[kN];
-      alignas(64) float z0[kN], z1[kN], z2[kN], z3[kN];
-      for (std::size_t k = 0; k < kStep; ++k) {
-        const std::uint64_t ctr = block0 + b0 + k;
-        for (std::size_t l = 0; l < kLanes; ++l) {
-          w0[k * kLanes + l] = static_cast<std::uint32_t>(ctr);
-          w1[k * kLanes + l] = static_cast<std::uint32_t>(ctr >> 32);
-          w2[k * kLanes + l] = trial;
-          w3[k * kLanes + l] = st[l];
-        }
-      }
-      philox_rounds(w0, w1, w2, w3, kN, k0s, k1s);
-      for (std::size_t i = 0; i < kN; ++i) box_muller_one(w0[i], w1[i], z0[i], z1[i]);
-      for (std::size_t i = 0; i < kN; ++i) box_muller_one(w2[i], w3[i], z2[i], z3[i]);
-      const std::size_t steps = std::min(kStep, nblocks - b0);
-      for (std::size_t k = 0; k < steps; ++k)
-        put(b0 + k, g, z0 + k * kLanes, z1 + k * kLanes, z2 + k * kLanes, z3 + k * kLanes);
-    }
-  }
-}
-
-// Interleaved output, out[(4 (b - block0) + k - skip) * ld + 16 g + l] for the indices
-// inside [0, count). Whole lane groups are stored with fixed-size copies when they fit
-// in ld (the lanes past nstreams then land in the padding columns); the rest is clipped.
+// The same generator with the lanes running over (block, stream) pairs: streams go in
+// groups of at most kMaxLanes, and as many consecutive blocks as fill kMaxLanes lanes go
+// through Philox and Box-Muller together, lane k * g + l holding block b0 + k of stream
+// l of the group (no padding lanes, so few streams cost no more per normal than many).
+// Writes out[(4 (b - block0) + j - skip) * ld + s] for the indices inside [0, count).
 GYROARRAY_CLONES
 void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t trial,
                       const std::uint32_t* streams, std::size_t nstreams, std::uint64_t block0,
                       std::size_t nblocks, std::size_t skip, std::size_t count, float* out,
                       std::size_t ld) {
-  constexpr std::size_t kLanes = 16;
-  const std::size_t ngroups = (nstreams + kLanes - 1) / kLanes;
-  generate_streams_impl(key0, key1, trial, streams, ngroups, block0, nblocks,
-                        [&](std::size_t b, std::size_t g, const float* z0, const float* z1,
-                            const float* z2, const float* z3) {
-                          const float* z[4] = {z0, z1, z2, z3};
-                          const std::size_t s0 = g * kLanes;
-                          const std::size_t idx0 = 4 * b;
-                          if (s0 + kLanes <= ld && idx0 >= skip && idx0 + 4 - skip <= count) {
-                            float* o = out + (idx0 - skip) * ld + s0;
-                            for (std::size_t k = 0; k < 4; ++k)
-                              std::memcpy(o + k * ld, z[k], kLanes * sizeof(float));
-                            return;
-                          }
-                          const std::size_t m = std::min(kLanes, nstreams - s0);
-                          for (std::size_t k = 0; k < 4; ++k) {
-                            const std::size_t idx = idx0 + k;
-                            if (idx < skip || idx - skip >= count) continue;
-                            for (std::size_t l = 0; l < m; ++l) out[(idx - skip) * ld + s0 + l] = z[k][l];
-                          }
-                        });
+  constexpr std::size_t kMaxLanes = 256, kCopy = 16;
+  typedef float Chunk __attribute__((vector_size(kCopy * sizeof(float)), aligned(4), may_alias));
+  std::uint32_t k0s[kRounds], k1s[kRounds];
+  round_keys(key0, key1, k0s, k1s);
+  alignas(64) std::uint32_t w0[kMaxLanes], w1[kMaxLanes], w2[kMaxLanes], w3[kMaxLanes];
+  // kCopy floats of slack: rows are copied in whole 16-float chunks (see below).
+  alignas(64) float z[4][kMaxLanes + kCopy] = {};
+  for (std::size_t s0 = 0; s0 < nstreams; s0 += kMaxLanes) {
+    const std::size_t g = std::min(kMaxLanes, nstreams - s0);
+    const std::size_t step = std::max<std::size_t>(1, kMaxLanes / g);  // blocks per batch
+    const std::size_t gcopy = (g + kCopy - 1) / kCopy * kCopy;
+    // Whole chunks may run past the group into columns that are padding (ld) or that
+    // belong to no later group (g < kMaxLanes only for the last group).
+    const bool chunked = s0 + gcopy <= ld;
+    for (std::size_t b0 = 0; b0 < nblocks; b0 += step) {
+      const std::size_t nbk = std::min(step, nblocks - b0), nl = nbk * g;
+      for (std::size_t k = 0; k < nbk; ++k) {
+        const std::uint64_t ctr = block0 + b0 + k;
+        for (std::size_t l = 0; l < g; ++l) {
+          w0[k * g + l] = static_cast<std::uint32_t>(ctr);
+          w1[k * g + l] = static_cast<std::uint32_t>(ctr >> 32);
+          w2[k * g + l] = trial;
+          w3[k * g + l] = streams[s0 + l];
+        }
+      }
+      philox_rounds(w0, w1, w2, w3, nl, k0s, k1s);
+      for (std::size_t i = 0; i < nl; ++i) box_muller_one(w0[i], w1[i], z[0][i], z[1][i]);
+      for (std::size_t i = 0; i < nl; ++i) box_muller_one(w2[i], w3[i], z[2][i], z[3][i]);
+      const std::size_t first_idx = 4 * b0, end_idx = 4 * (b0 + nbk);
+      if (chunked && first_idx >= skip && end_idx - skip <= count) {
+        // Whole 16-float vector moves, the chunk loop outermost (copy loops with a
+        // contiguous pattern become `rep movs`, slow at this size).
+        for (std::size_t c = 0; c < gcopy; c += kCopy)
+          for (std::size_t k = 0; k < nbk; ++k)
+            for (std::size_t j = 0; j < 4; ++j)
+              *reinterpret_cast<Chunk*>(out + (first_idx + 4 * k + j - skip) * ld + s0 + c) =
+                  *reinterpret_cast<const Chunk*>(z[j] + k * g + c);
+        continue;
+      }
+      for (std::size_t k = 0; k < nbk; ++k)
+        for (std::size_t j = 0; j < 4; ++j) {
+          const std::size_t idx = first_idx + 4 * k + j;
+          if (idx < skip || idx - skip >= count) continue;
+          float* o = out + (idx - skip) * ld + s0;
+          const float* src = z[j] + k * g;
+          for (std::size_t l = 0; l < g; ++l) o[l] = src[l];
+        }
+    }
+  }
 }
 
 }  // namespace
@@ -377,22 +371,10 @@ void fill_normals_interleaved(std::uint64_t seed, std::uint32_t trial,
                               std::size_t ld) {
   if (count == 0 || nstreams == 0) return;
   if (ld < nstreams) throw InvalidInput("fill_normals_interleaved: ld is smaller than the stream count");
-  // Streams padded to whole groups of 16 lanes (the padding lanes repeat the last stream
-  // and their outputs are dropped).
-  constexpr std::size_t kLanes = 16;
-  const std::size_t padded = (nstreams + kLanes - 1) / kLanes * kLanes;
-  std::uint32_t local[256] = {};
-  std::vector<std::uint32_t> heap;
-  std::uint32_t* st = local;
-  if (padded > 256) {
-    heap.resize(padded);
-    st = heap.data();
-  }
-  for (std::size_t s = 0; s < padded; ++s) st[s] = streams[std::min(s, nstreams - 1)];
   const std::uint64_t block0 = first / 4;
   const std::uint64_t end_block = (first + count + 3) / 4;
   generate_streams(static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
-                   trial, st, nstreams, block0, static_cast<std::size_t>(end_block - block0),
+                   trial, streams, nstreams, block0, static_cast<std::size_t>(end_block - block0),
                    static_cast<std::size_t>(first % 4), count, out, ld);
 }
 

@@ -55,9 +55,9 @@ void fill_normals(const StreamAddress& address, std::uint64_t first, std::size_t
 /// The normals of several streams of one seed and trial, interleaved (epoch-major):
 /// out[j * ld + s] is normal first + j of stream streams[s], for s < nstreams,
 /// j < count, ld >= nstreams; bit-identical to fill_normals of each stream. The
-/// vector lanes run over groups of 16 streams, so the output is written contiguously;
-/// columns nstreams .. ld - 1 may receive scratch values (make ld a multiple of 16 for
-/// the fast path).
+/// vector lanes run over (index, stream) pairs, so any number of streams keeps them
+/// full and each epoch's row is written contiguously; columns nstreams .. ld - 1 may
+/// receive scratch values (ld >= nstreams rounded up to 16 is the fast path).
 void fill_normals_interleaved(std::uint64_t seed, std::uint32_t trial,
                               const std::uint32_t* streams, std::size_t nstreams,
                               std::uint64_t first, std::size_t count, float* out,
