@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -14,6 +13,7 @@
 #include "studies/cli/cli_util.hpp"
 #include "studies/cli/commands.hpp"
 #include "studies/report.hpp"
+#include "studies/results.hpp"
 #include "studies/search_spec.hpp"
 #include "studies/yaml_util.hpp"
 
@@ -193,12 +193,10 @@ void run_optimize(const OptimizeArgs& a) {
   out["array_yaml"] = studies::array_to_yaml(array);
   text += "\nanalytic precision of the optimised array (2.8):\n" + studies::analysis_table(an);
   if (!a.out_file.empty()) {
-    std::ofstream f(a.out_file);
-    if (!f) throw InvalidInput("--out: cannot write " + a.out_file);
-    f << "# gyroarray optimize: " << to_string(p.objective.kind) << " = "
-      << fmt::format("{:.17g}", r.value) << " (" << to_string(o.algorithm) << ", seed " << o.seed
-      << ")\n"
-      << studies::array_to_yaml(array);
+    studies::write_text_atomic(
+        a.out_file, fmt::format("# gyroarray optimize: {} = {:.17g} ({}, seed {})\n",
+                                to_string(p.objective.kind), r.value, to_string(o.algorithm), o.seed) +
+                        studies::array_to_yaml(array));
     text += fmt::format("\ngeometry written to {} (read back with 'gyroarray geometry --sensors {}')\n",
                         a.out_file, a.out_file);
   }

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -16,6 +15,7 @@
 #include "studies/array_spec.hpp"
 #include "studies/cli/cli_util.hpp"
 #include "studies/cli/commands.hpp"
+#include "studies/results.hpp"
 #include "studies/search_spec.hpp"
 
 namespace gyroarray::cli {
@@ -252,11 +252,10 @@ void run_search(const SearchArgs& a) {
     sizes.push_back(j);
     if (!a.out_dir.empty() && std::isfinite(r.best.value)) {
       const std::string path = fmt::format("{}/best_k{}.yaml", a.out_dir, r.size);
-      std::ofstream f(path);
-      if (!f) throw InvalidInput("--out-dir: cannot write " + path);
-      f << "# gyroarray search: optimum for k = " << r.size << " (" << optim::to_string(objective.kind)
-        << " = " << fmt::format("{:.17g}", r.best.value) << ")\n"
-        << studies::array_to_yaml(optim::configuration_array(problem, r.best));
+      studies::write_text_atomic(
+          path, fmt::format("# gyroarray search: optimum for k = {} ({} = {:.17g})\n", r.size,
+                            optim::to_string(objective.kind), r.best.value) +
+                    studies::array_to_yaml(optim::configuration_array(problem, r.best)));
     }
   }
   out["by_size"] = sizes;

@@ -5,10 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 
 #include "geometry/errors.hpp"
+#include "studies/recorded/detail/h5_write.hpp"
 #include "studies/recorded/sync.hpp"
+#include "studies/results.hpp"
 
 namespace gyroarray::recorded {
 
@@ -251,61 +252,43 @@ std::string allan_csv(const std::vector<SensorCharacterization>& sensors) {
 }
 
 void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  if (!out) throw InvalidInput(path + ": cannot write the file");
-  out << text;
-  if (!out) throw InvalidInput(path + ": write failed");
+  studies::write_text_atomic(path, text);  // temporary + rename: never half-written
 }
 
 void write_characterization_hdf5(const std::string& path,
                                  const std::vector<SensorCharacterization>& sensors) {
-  H5::Exception::dontPrint();
-  try {
-    H5::H5File file(path, H5F_ACC_TRUNC);
-    auto attr = [](H5::H5Object& obj, const std::string& name, double v) {
-      H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
-      a.write(H5::PredType::NATIVE_DOUBLE, &v);
-    };
-    auto sattr = [](H5::H5Object& obj, const std::string& name, const std::string& v) {
-      H5::StrType st(H5::PredType::C_S1, std::max<std::size_t>(1, v.size()));
-      H5::Attribute a = obj.createAttribute(name, st, H5::DataSpace(H5S_SCALAR));
-      a.write(st, v);
-    };
-    auto dataset = [](H5::Group& g, const std::string& name, const std::vector<double>& v) {
-      const hsize_t dims[1] = {v.size()};
-      H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(1, dims));
-      if (!v.empty()) ds.write(v.data(), H5::PredType::NATIVE_DOUBLE);
-    };
+  using detail::put_attribute;
+  detail::write_hdf5_file(path, "the characterisation", [&](H5::H5File& file) {
     for (const auto& s : sensors) {
       std::string gname = s.sensor.empty() ? "sensor" : s.sensor;
       std::replace(gname.begin(), gname.end(), '/', '_');
       H5::Group g = file.createGroup("/" + gname);
-      sattr(g, "source", s.source);
-      sattr(g, "time_base", s.time_base_note);
-      attr(g, "rate_hz", s.rate_hz);
+      put_attribute(g, "source", s.source);
+      put_attribute(g, "time_base", s.time_base_note);
+      put_attribute(g, "rate_hz", s.rate_hz);
       for (const auto& a : s.axes) {
         std::string cname = a.channel;
         std::replace(cname.begin(), cname.end(), '/', '_');
         H5::Group c = g.createGroup(cname);
-        attr(c, "samples", static_cast<double>(a.samples));
-        attr(c, "mean_dps", a.moments.mean);
-        attr(c, "std_dps", a.moments.std);
-        attr(c, "std_sheppard_dps", a.sheppard ? a.sheppard->corrected.std : std::nan(""));
-        attr(c, "sigma_dps", a.sigma_dps);
-        attr(c, "skewness", a.moments.skewness);
-        attr(c, "kurtosis", a.moments.kurtosis);
-        attr(c, "quant_step_dps", a.quant_step_dps);
-        attr(c, "adev_min_dps", a.adev_min_dps);
-        attr(c, "tau_at_adev_min_s", a.tau_at_min_s);
-        attr(c, "bias_instability_readoff_dps", a.bias_instability_readoff_dps);
+        put_attribute(c, "samples", static_cast<double>(a.samples));
+        put_attribute(c, "mean_dps", a.moments.mean);
+        put_attribute(c, "std_dps", a.moments.std);
+        put_attribute(c, "std_sheppard_dps", a.sheppard ? a.sheppard->corrected.std : std::nan(""));
+        put_attribute(c, "sigma_dps", a.sigma_dps);
+        put_attribute(c, "skewness", a.moments.skewness);
+        put_attribute(c, "kurtosis", a.moments.kurtosis);
+        put_attribute(c, "quant_step_dps", a.quant_step_dps);
+        put_attribute(c, "adev_min_dps", a.adev_min_dps);
+        put_attribute(c, "tau_at_adev_min_s", a.tau_at_min_s);
+        put_attribute(c, "bias_instability_readoff_dps", a.bias_instability_readoff_dps);
         if (a.fit) {
-          attr(c, "N_deg_rt_s", a.fit->terms.N_deg_rt_s);
-          attr(c, "B_dps", a.fit->terms.B_dps);
-          attr(c, "K_dps_rt_s", a.fit->terms.K_dps_rt_s);
-          attr(c, "Q_deg", a.fit->terms.Q_deg);
-          attr(c, "R_dps_per_s", a.fit->terms.R_dps_per_s);
+          put_attribute(c, "N_deg_rt_s", a.fit->terms.N_deg_rt_s);
+          put_attribute(c, "B_dps", a.fit->terms.B_dps);
+          put_attribute(c, "K_dps_rt_s", a.fit->terms.K_dps_rt_s);
+          put_attribute(c, "Q_deg", a.fit->terms.Q_deg);
+          put_attribute(c, "R_dps_per_s", a.fit->terms.R_dps_per_s);
         }
-        sattr(c, "allan_estimator", sim::to_string(a.allan.estimator));
+        put_attribute(c, "allan_estimator", sim::to_string(a.allan.estimator));
         std::vector<double> tau, dev, lo, hi;
         for (const auto& p : a.allan.points) {
           tau.push_back(p.tau_s);
@@ -313,15 +296,13 @@ void write_characterization_hdf5(const std::string& path,
           lo.push_back(p.deviation_low);
           hi.push_back(p.deviation_high);
         }
-        dataset(c, "tau_s", tau);
-        dataset(c, "adev_dps", dev);
-        dataset(c, "adev_low_dps", lo);
-        dataset(c, "adev_high_dps", hi);
+        detail::put_vector(c, "tau_s", tau);
+        detail::put_vector(c, "adev_dps", dev);
+        detail::put_vector(c, "adev_low_dps", lo);
+        detail::put_vector(c, "adev_high_dps", hi);
       }
     }
-  } catch (const H5::Exception& e) {
-    throw InvalidInput(path + ": HDF5 error writing the characterisation: " + e.getDetailMsg());
-  }
+  });
 }
 
 }  // namespace gyroarray::recorded

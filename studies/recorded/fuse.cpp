@@ -9,6 +9,7 @@
 
 #include "geometry/array.hpp"
 #include "geometry/errors.hpp"
+#include "studies/recorded/detail/h5_write.hpp"
 #include "studies/recorded/sync.hpp"
 #include "studies/yaml_util.hpp"
 
@@ -582,55 +583,32 @@ std::string fusion_svg(const FuseResult& result, const std::string& title) {
 }
 
 void write_fusion_hdf5(const std::string& path, const FuseResult& result) {
-  H5::Exception::dontPrint();
-  try {
-    H5::H5File file(path, H5F_ACC_TRUNC);
-    auto units = [](H5::H5Object& obj, const std::string& u) {
-      H5::StrType st(H5::PredType::C_S1, std::max<std::size_t>(1, u.size()));
-      H5::Attribute at = obj.createAttribute("units", st, H5::DataSpace(H5S_SCALAR));
-      at.write(st, u);
-    };
-    auto attr = [](H5::H5Object& obj, const std::string& name, double v) {
-      H5::Attribute at = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
-      at.write(H5::PredType::NATIVE_DOUBLE, &v);
-    };
-    auto sattr = [](H5::H5Object& obj, const std::string& name, const std::string& v) {
-      H5::StrType st(H5::PredType::C_S1, std::max<std::size_t>(1, v.size()));
-      H5::Attribute at = obj.createAttribute(name, st, H5::DataSpace(H5S_SCALAR));
-      at.write(st, v);
-    };
-    auto column = [&](H5::Group& g, const std::string& name, const std::vector<double>& v,
-                      const std::string& u) {
-      const hsize_t dims[1] = {v.size()};
-      H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(1, dims));
-      if (!v.empty()) ds.write(v.data(), H5::PredType::NATIVE_DOUBLE);
-      units(ds, u);
-    };
-    auto matrix3 = [&](H5::Group& g, const std::string& name, const std::vector<std::vector<double>>& m) {
+  using detail::put_attribute;
+  detail::write_hdf5_file(path, "the fusion results", [&](H5::H5File& file) {
+    auto column = [](H5::Group& g, const std::string& name, const std::vector<double>& v,
+                     const std::string& u) { detail::put_vector(g, name, v, u); };
+    auto matrix3 = [](H5::Group& g, const std::string& name, const std::vector<std::vector<double>>& m) {
       const std::size_t n = m.empty() ? 0 : m[0].size();
       std::vector<double> buf(3 * n, 0.0);
       for (std::size_t a = 0; a < 3 && a < m.size(); ++a)
         for (std::size_t j = 0; j < n; ++j) buf[a * n + j] = m[a][j];
-      const hsize_t dims[2] = {3, n};
-      H5::DataSet ds = g.createDataSet(name, H5::PredType::IEEE_F64LE, H5::DataSpace(2, dims));
-      if (n > 0) ds.write(buf.data(), H5::PredType::NATIVE_DOUBLE);
-      units(ds, "deg/s");
+      detail::put_matrix(g, name, buf, 3, n, "deg/s");
     };
     H5::Group root = file.openGroup("/");
-    sattr(root, "bias_method", result.bias_method);
-    sattr(root, "bias_note", result.bias_note);
-    attr(root, "window_points", result.window);
-    attr(root, "calibration_epochs", static_cast<double>(result.calibration_epochs));
-    attr(root, "variance_factor", result.variance_factor);
-    attr(root, "samples", static_cast<double>(result.samples));
-    attr(root, "record_samples", static_cast<double>(result.record_samples));
-    attr(root, "first_epoch", static_cast<double>(result.first_epoch));
-    attr(root, "first_time_s", result.first_time_s);
-    sattr(root, "reference", result.reference);
+    put_attribute(root, "bias_method", result.bias_method);
+    put_attribute(root, "bias_note", result.bias_note);
+    put_attribute(root, "window_points", result.window);
+    put_attribute(root, "calibration_epochs", static_cast<double>(result.calibration_epochs));
+    put_attribute(root, "variance_factor", result.variance_factor);
+    put_attribute(root, "samples", static_cast<double>(result.samples));
+    put_attribute(root, "record_samples", static_cast<double>(result.record_samples));
+    put_attribute(root, "first_epoch", static_cast<double>(result.first_epoch));
+    put_attribute(root, "first_time_s", result.first_time_s);
+    put_attribute(root, "reference", result.reference);
     std::string notes;
     for (const std::string& n : result.notes) notes += (notes.empty() ? "" : "\n") + n;
-    sattr(root, "notes", notes);
-    sattr(root, "description", result.description);
+    put_attribute(root, "notes", notes);
+    put_attribute(root, "description", result.description);
     if (!result.time_s.empty()) column(root, "time_s", result.time_s, "s");
     if (!result.reference_dps.empty()) matrix3(root, "reference_rate_dps", result.reference_dps);
 
@@ -688,9 +666,7 @@ void write_fusion_hdf5(const std::string& path, const FuseResult& result) {
       for (int r : result.by_size[i].recordings) recs.push_back(r + 1);
       column(g, "recordings_1based", recs, "1");
     }
-  } catch (const H5::Exception& e) {
-    throw InvalidInput(path + ": HDF5 error writing the fusion result: " + e.getDetailMsg());
-  }
+  });
 }
 
 }  // namespace gyroarray::recorded

@@ -6,4 +6,4 @@ add_test(NAME studies_sigkill_resume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_test.sh $<TARGET_FILE:gyroarray>
                  $<TARGET_FILE:gyroarray_compare_results> ${CMAKE_CURRENT_SOURCE_DIR}/kill_study.yaml
                  ${CMAKE_CURRENT_BINARY_DIR}/kill_out)
-set_tests_properties(studies_sigkill_resume PROPERTIES LABELS slow TIMEOUT 180)
+set_tests_properties(studies_sigkill_resume PROPERTIES LABELS slow TIMEOUT 300)

@@ -14,7 +14,7 @@ runs:
     name: mc
     rate_hz: 100
     duration_s: 600
-    trials: 64
+    trials: 128
     noise: {bias_walk_dps_rt_s: 1.0e-4}
     bias_method: moving_average
     window: 101

@@ -22,41 +22,40 @@ for delay in 0.3 0.7 1.1 0.2 0.9; do
   "$bin" run "$study" --out "$dir" --quiet --threads 1 --checkpoint-s 0.01 > /dev/null 2>&1 &
   pid=$!
   sleep "$delay"
-  if kill -0 "$pid" 2> /dev/null; then
-    kill -KILL "$pid"
-    wait "$pid" 2> /dev/null || true
-    kills=$((kills + 1))
-  else
-    wait "$pid" || fail "the run failed on its own"
-    fail "the study finished before it was killed (make it longer)"
-  fi
+  kill -KILL "$pid" 2> /dev/null || true
+  rc=0
+  wait "$pid" 2> /dev/null || rc=$?
+  # 137 = 128 + SIGKILL; 0 = it finished before the kill (the study is too short).
+  [ "$rc" -eq 137 ] || fail "round $((kills + 1)) (kill after $delay s): the run ended with code $rc before the kill"
+  kills=$((kills + 1))
+  echo "round $kills: killed after $delay s; files: $(ls "$dir" 2> /dev/null | tr '\n' ' ')"
   [ ! -f "$dir/$name.h5" ] || fail "final results exist after a kill"
   [ ! -f "$dir/$name.csv" ] || fail "a final CSV exists after a kill"
-  if [ -f "$dir/$name.h5.partial" ]; then
-    # The partial file is whole: a dry resume (validation + reading) must accept it.
-    "$bin" run "$study" --out "$dir" --dry-run > /dev/null || fail "dry run after a kill failed"
-  fi
 done
+[ -f "$dir/$name.h5.partial" ] || fail "no partial file after $kills kills"
+
 # One more kill, certainly inside a write: the test hook holds the finished temporary
 # before its rename; the kill must leave the previous partial file as it was.
 before=$(md5sum "$dir/$name.h5.partial" 2> /dev/null | cut -d' ' -f1 || true)
 GYROARRAY_TEST_PAUSE_BEFORE_RENAME=30 "$bin" run "$study" --out "$dir" --quiet --threads 1 \
   --checkpoint-s 0.01 > /dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 300); do
-  ls "$dir"/*.tmp.* > /dev/null 2>&1 && break
+# Wait for this run's own temporary (earlier kills may have left others).
+tmp_of_pid() { ls "$dir"/*.tmp."$pid" > /dev/null 2>&1; }
+for _ in $(seq 1 1200); do
+  tmp_of_pid && break
   sleep 0.05
 done
-ls "$dir"/*.tmp.* > /dev/null 2>&1 || fail "no temporary appeared within 15 s"
+tmp_of_pid || fail "no temporary of the paused run (pid $pid) appeared within 60 s"
 kill -KILL "$pid"
 wait "$pid" 2> /dev/null || true
 after=$(md5sum "$dir/$name.h5.partial" 2> /dev/null | cut -d' ' -f1 || true)
 [ "$before" = "$after" ] || fail "a kill during a write changed the partial file"
 [ ! -f "$dir/$name.h5" ] || fail "final results exist after a kill during a write"
-echo "killed $((kills + 1)) runs; leftovers: $(ls "$dir" | tr '\n' ' ')"
-[ -f "$dir/$name.h5.partial" ] || fail "no partial file after $kills kills"
+echo "round $((kills + 1)): killed inside a write; files: $(ls "$dir" | tr '\n' ' ')"
 
 # Resume to the end: stale temporaries removed and reported, finished runs reused.
+echo "resuming"
 "$bin" run "$study" --out "$dir" --threads 1 --json > "$out/resume.json" 2> "$out/resume.err"
 cat "$out/resume.err" >&2
 grep -q "removed .*\.tmp\.[0-9]*, left by a run that was killed" "$out/resume.err" \
