@@ -70,6 +70,23 @@ figures() {
   for s in planar_pair three_gyro_sine ma_window fault_tolerant; do
     /usr/bin/python3 scripts/plot_study.py "results/$s.h5" --out results/figures
   done
+  # Real data: four pieces of the MPU6050 recording fused as gyros 1-4 of the test bed
+  # (docs/recorded.md); skipped when ../shared/data is absent.
+  local mat="$ROOT/../shared/data/mpu6050_static_10min.mat"
+  if [ -f "$mat" ]; then
+    local tmp
+    tmp=$(mktemp -d)
+    /usr/bin/python3 scripts/mpu6050_pieces.py "$mat" "$tmp" >/dev/null
+    "$BIN" fuse "$tmp"/mpu_part{1,2,3,4}.csv --time-name t_s --names x,y,z \
+      --quant-step 0.00763358778625954 --testbed --sync index --h5 "$tmp/fusion.h5" \
+      --csv results/mpu6050_fusion.csv >/dev/null
+    # The HDF5 holds the fused time series of the recording: kept out of the repository
+    # like the data themselves; the summary CSV and the figure are committed.
+    /usr/bin/python3 scripts/plot_fusion.py "$tmp/fusion.h5" --out results/figures/mpu6050_fusion.png
+    rm -rf "$tmp"
+  else
+    echo "setup: $mat absent: the real-data fusion figure is not regenerated"
+  fi
 }
 
 run_tests() {
