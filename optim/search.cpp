@@ -145,52 +145,48 @@ inline bool nonsingular(double det, double m2, double t) {
   return m2 > kSingularRel * t * t && det > kSingularRel * m2 * t;
 }
 
+/// The principal 2 x 2 minors of J (the diagonal of adj J), det J and trace J.
+struct Minors {
+  double m00, m11, m22, det, trace;
+  double sum() const { return m00 + m11 + m22; }
+};
+inline Minors minors(const Sym6& J) {
+  Minors m;
+  m.m00 = J.yy * J.zz - J.yz * J.yz;
+  m.m11 = J.xx * J.zz - J.xz * J.xz;
+  m.m22 = J.xx * J.yy - J.xy * J.xy;
+  m.det = J.xx * m.m00 - J.xy * (J.xy * J.zz - J.xz * J.yz) + J.xz * (J.xy * J.yz - J.xz * J.yy);
+  m.trace = J.xx + J.yy + J.zz;
+  return m;
+}
+
 /// trace(J^-1) = (sum of the principal 2 x 2 minors) / det J, or +inf when
 /// det J <= kSingularRel * minors * trace J (lambda_min / lambda_max below ~1e-12).
 inline double trace_inverse(const Sym6& J) {
-  const double m00 = J.yy * J.zz - J.yz * J.yz;
-  const double m11 = J.xx * J.zz - J.xz * J.xz;
-  const double m22 = J.xx * J.yy - J.xy * J.xy;
-  const double m2 = m00 + m11 + m22;
-  const double det = J.xx * m00 - J.xy * (J.xy * J.zz - J.xz * J.yz) +
-                     J.xz * (J.xy * J.yz - J.xz * J.yy);
-  const double t = J.xx + J.yy + J.zz;
-  return nonsingular(det, m2, t) ? m2 / det : kInf;
+  const Minors m = minors(J);
+  const double m2 = m.sum();
+  return nonsingular(m.det, m2, m.trace) ? m2 / m.det : kInf;
 }
 
+/// sum_i w_i (J^-1)_ii, +inf when singular as above.
 inline double weighted_trace_inverse(const Sym6& J, const double* w) {
-  const double m00 = J.yy * J.zz - J.yz * J.yz;
-  const double m11 = J.xx * J.zz - J.xz * J.xz;
-  const double m22 = J.xx * J.yy - J.xy * J.xy;
-  const double m2 = m00 + m11 + m22;
-  const double det = J.xx * m00 - J.xy * (J.xy * J.zz - J.xz * J.yz) +
-                     J.xz * (J.xy * J.yz - J.xz * J.yy);
-  const double t = J.xx + J.yy + J.zz;
-  return nonsingular(det, m2, t) ? (w[0] * m00 + w[1] * m11 + w[2] * m22) / det : kInf;
+  const Minors m = minors(J);
+  return nonsingular(m.det, m.sum(), m.trace) ? (w[0] * m.m00 + w[1] * m.m11 + w[2] * m.m22) / m.det
+                                              : kInf;
 }
 
 /// det P = 1 / det J (the search ranks by det P; log det P is reported).
 inline double det_inverse(const Sym6& J) {
-  const double m00 = J.yy * J.zz - J.yz * J.yz;
-  const double m11 = J.xx * J.zz - J.xz * J.xz;
-  const double m22 = J.xx * J.yy - J.xy * J.xy;
-  const double det = J.xx * m00 - J.xy * (J.xy * J.zz - J.xz * J.yz) +
-                     J.xz * (J.xy * J.yz - J.xz * J.yy);
-  const double t = J.xx + J.yy + J.zz;
-  return nonsingular(det, m00 + m11 + m22, t) ? 1.0 / det : kInf;
+  const Minors m = minors(J);
+  return nonsingular(m.det, m.sum(), m.trace) ? 1.0 / m.det : kInf;
 }
 
 /// 1 / lambda_min(J). The closed-form (trigonometric) eigenvalues lose about half the
 /// digits when eigenvalues nearly coincide, which is common on symmetric platforms and
 /// would break ties at 1e-9, so the iterative symmetric QR of Eigen is used.
 inline double inverse_min_eigenvalue(const Sym6& J) {
-  const double m00 = J.yy * J.zz - J.yz * J.yz;
-  const double m11 = J.xx * J.zz - J.xz * J.xz;
-  const double m22 = J.xx * J.yy - J.xy * J.xy;
-  const double det = J.xx * m00 - J.xy * (J.xy * J.zz - J.xz * J.yz) +
-                     J.xz * (J.xy * J.yz - J.xz * J.yy);
-  const double t = J.xx + J.yy + J.zz;
-  if (!nonsingular(det, m00 + m11 + m22, t)) return kInf;
+  const Minors m = minors(J);
+  if (!nonsingular(m.det, m.sum(), m.trace)) return kInf;
   Eigen::Matrix3d M;
   M << J.xx, J.xy, J.xz, J.xy, J.yy, J.yz, J.xz, J.yz, J.zz;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M, Eigen::EigenvaluesOnly);

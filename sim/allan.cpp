@@ -22,34 +22,48 @@ namespace {
 constexpr std::size_t kLanes = 8;
 constexpr std::size_t kChunk = 4096;  // terms summed in double before a long-double add
 
+// One chunk of nt contiguous squared second differences ((c - 2b) + a)^2, summed in
+// kLanes fixed lanes (vectorisable) plus a scalar tail: the same association wherever
+// it is used, so the single-m and the multi-m sums agree bit for bit.
+__attribute__((always_inline)) inline long double chunk_second_diff_sq(const double* a,
+                                                                       const double* b,
+                                                                       const double* c,
+                                                                       std::size_t nt) {
+  double lane[kLanes] = {};
+  std::size_t i = 0;
+  for (; i + kLanes <= nt; i += kLanes) {
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const double d = (c[i + l] - 2.0 * b[i + l]) + a[i + l];
+      lane[l] += d * d;
+    }
+  }
+  double rest = 0.0;
+  for (; i < nt; ++i) {
+    const double d = (c[i] - 2.0 * b[i]) + a[i];
+    rest += d * d;
+  }
+  double sum = 0.0;
+  for (std::size_t l = 0; l < kLanes; ++l) sum += lane[l];
+  return static_cast<long double>(sum) + static_cast<long double>(rest);
+}
+
 // sum_{k<T} (x[k+2m] - 2 x[k+m] + x[k])^2, k = 0, s, 2s, ... (s = stride).
 GYROARRAY_CLONES
 long double sum_second_diff_sq(const double* x, std::size_t T, std::size_t m, std::size_t s) {
   long double total = 0.0L;
   for (std::size_t base = 0; base < T; base += kChunk) {
     const std::size_t nt = std::min(kChunk, T - base);
-    double lane[kLanes] = {};
-    std::size_t i = 0;
     if (s == 1) {
-      const double* a = x + base;
-      const double* b = x + base + m;
-      const double* c = x + base + 2 * m;
-      for (; i + kLanes <= nt; i += kLanes) {
-        for (std::size_t l = 0; l < kLanes; ++l) {
-          const double d = (c[i + l] - 2.0 * b[i + l]) + a[i + l];
-          lane[l] += d * d;
-        }
-      }
+      total += chunk_second_diff_sq(x + base, x + base + m, x + base + 2 * m, nt);
+      continue;
     }
     double rest = 0.0;
-    for (; i < nt; ++i) {
+    for (std::size_t i = 0; i < nt; ++i) {
       const std::size_t k = (base + i) * s;
       const double d = (x[k + 2 * m] - 2.0 * x[k + m]) + x[k];
       rest += d * d;
     }
-    double sum = 0.0;
-    for (std::size_t l = 0; l < kLanes; ++l) sum += lane[l];
-    total += static_cast<long double>(sum) + static_cast<long double>(rest);
+    total += 0.0L + static_cast<long double>(rest);
   }
   return total;
 }
@@ -69,25 +83,7 @@ void sum_second_diff_sq_multi(const double* x, const std::vector<std::size_t>& m
       if (base >= terms[q]) continue;
       const std::size_t m = ms[q];
       const std::size_t nt = std::min(kChunk, terms[q] - base);
-      double lane[kLanes] = {};
-      const double* a = x + base;
-      const double* b = x + base + m;
-      const double* c = x + base + 2 * m;
-      std::size_t i = 0;
-      for (; i + kLanes <= nt; i += kLanes) {
-        for (std::size_t l = 0; l < kLanes; ++l) {
-          const double d = (c[i + l] - 2.0 * b[i + l]) + a[i + l];
-          lane[l] += d * d;
-        }
-      }
-      double rest = 0.0;
-      for (; i < nt; ++i) {
-        const double d = (c[i] - 2.0 * b[i]) + a[i];
-        rest += d * d;
-      }
-      double sum = 0.0;
-      for (std::size_t l = 0; l < kLanes; ++l) sum += lane[l];
-      out[q] += static_cast<long double>(sum) + static_cast<long double>(rest);
+      out[q] += chunk_second_diff_sq(x + base, x + base + m, x + base + 2 * m, nt);
     }
   }
 }

@@ -13,6 +13,7 @@
 #include "geometry/errors.hpp"
 #include "geometry/sensor.hpp"
 #include "geometry/units.hpp"
+#include "sim/detail/target_clones.hpp"
 #include "sim/random.hpp"
 
 namespace gyroarray::sim {
@@ -20,13 +21,6 @@ namespace gyroarray::sim {
 namespace {
 constexpr std::size_t kBlockEpochs = 256;           // epochs per processing block
 constexpr double kRoundMagic = 6755399441055744.0;   // 1.5 * 2^52: (v + M) - M rounds v
-
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
-    !defined(GYROARRAY_NO_TARGET_CLONES)
-#define GYROARRAY_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#else
-#define GYROARRAY_CLONES
-#endif
 
 // m = H w + errors, then saturation and quantization per axis, epoch by epoch with the
 // vector lanes across rows: the normals are interleaved ([epoch][row], leading dimension
