@@ -7,6 +7,7 @@
 #include "sim/allan.hpp"
 #include "sim/moments.hpp"
 #include "sim/random.hpp"
+#include "tests/sim/test_stats.hpp"
 
 using namespace gyroarray;
 using namespace gyroarray::sim;
@@ -20,16 +21,8 @@ std::vector<double> white(std::size_t n, std::uint64_t seed, std::uint32_t trial
   return y;
 }
 
-// Mean and standard error of the mean of per-trial values.
-struct MeanSe {
-  double mean, se;
-};
-MeanSe mean_se(const std::vector<double>& v) {
-  MomentAccumulator a;
-  a.add_block(v.data(), v.size());
-  const Moments m = moments(a);
-  return {m.mean, m.std / std::sqrt(static_cast<double>(v.size()))};
-}
+using test::MeanSe;
+using test::mean_se;
 }  // namespace
 
 TEST_CASE("allan: the white-noise edf agrees with Riley's closed form for overlapping ADEV",

@@ -9,6 +9,7 @@
 #include "geometry/sensor.hpp"
 #include "geometry/units.hpp"
 #include "sim/monte_carlo.hpp"
+#include "tests/sim/test_stats.hpp"
 
 using namespace gyroarray;
 using namespace gyroarray::sim;
@@ -30,16 +31,8 @@ SimOptions quiet(double duration_s, std::int64_t trials) {
   return o;
 }
 
-// Mean and standard error over per-trial values.
-struct MeanSe {
-  double mean, se;
-};
-MeanSe mean_se(const std::vector<double>& v) {
-  MomentAccumulator a;
-  a.add_block(v.data(), v.size());
-  const Moments m = moments(a);
-  return {m.mean, m.std / std::sqrt(static_cast<double>(v.size()))};
-}
+using test::MeanSe;
+using test::mean_se;
 
 // Per-trial variance of channel `row` (or of fused axis `axis` when row < 0).
 std::vector<double> per_trial_variance(const MonteCarlo& mc, int row, int axis) {
