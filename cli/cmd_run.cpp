@@ -181,7 +181,24 @@ void run_command_mpi(const RunArgs& a) {
     wo.stop_exit_code = [&signals] { return signals.exit_code(); };
     // Exit 0 even after a signal: rank 0 reports and sets the job's exit code (a rank
     // exiting non-zero makes mpirun kill the others, perhaps before rank 0 has written).
-    mpi::serve_work_units(session, [&] { return batch::load_study(a.file, seed, a.reduced); }, wo);
+    // Rank 0 stopped answering: only this rank can end the job. Its partial file keeps
+    // the run points it had finished.
+    std::string partial;  // written by the compute thread before the first task
+    wo.on_coordinator_lost = [&](const mpi::WorkFailure& f) {
+      std::fprintf(stderr,
+                   "gyroarray: error: rank %d: %s; the job is aborted; finished runs kept in %s; "
+                   "run the same command again to resume (the rank was stopped, hung or cut off; "
+                   "--rank-timeout sets how long the ranks wait)\n",
+                   session.rank(), f.describe().c_str(), partial.c_str());
+      session.abort_all_ranks(kExitRankLost);
+    };
+    auto load = [&] {
+      batch::Study s = batch::load_study(a.file, seed, a.reduced);
+      partial = batch::study_files(a.out, s.name).partial_path;
+      return s;
+    };
+    if (const auto lost = mpi::serve_work_units(session, load, wo))
+      session.abort_all_ranks(kExitRankLost);  // not reached: on_coordinator_lost aborts
     return;
   }
   std::optional<batch::Study> study;  // outlives the coordinator, whose thread runs its units

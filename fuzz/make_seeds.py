@@ -106,7 +106,88 @@ def main():
     table("npy_be", 0x02, npy(g.astype(">f8")))
     table("npy_fortran", 0x02, npy(np.asfortranarray(g)))
     table("npy_truncated", 0x02, npy(g)[:-9])
-    print(f"wrote {len(os.listdir(out + '/text'))} text and {len(os.listdir(out + '/table'))} table seeds to {out}")
+    study_seeds(out)
+    cli_seeds(out)
+    print(f"wrote {len(os.listdir(out + '/text'))} text, {len(os.listdir(out + '/table'))} table, "
+          f"{len(os.listdir(out + '/study'))} study and {len(os.listdir(out + '/cli'))} cli seeds to {out}")
+
+
+SMALL_STUDY = """study: seed
+seed: 1
+array:
+  sensors:
+    - {type: az_el, azimuth_deg: 0, elevation_deg: 35.26, sigma_dps: 0.04}
+    - {type: az_el, azimuth_deg: 120, elevation_deg: 35.26, sigma_dps: 0.05}
+    - {type: axis, direction: [0, 0, 1], sigma_dps: 0.03}
+runs:
+  - kind: monte_carlo
+    name: mc
+    rate_hz: 100
+    duration_s: 10
+    trials: %s
+    sweep:
+      %s: [0.02, 0.03]
+"""
+
+
+def study_seeds(out):
+    """fuzz_study_load: one selector byte (bit 0 reduced, bit 1 seed override), then the
+    study. Every shipped study, and the issue-16 study reproducers in miniature."""
+    os.makedirs(f"{out}/study", exist_ok=True)
+    studies = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "studies")
+
+    def study(name, sel, body):
+        with open(f"{out}/study/{name}", "wb") as f:
+            f.write(bytes([sel]) + body.encode())
+
+    for f in sorted(os.listdir(studies)):
+        if f.endswith(".yaml"):
+            text = open(os.path.join(studies, f), encoding="utf-8").read()
+            study(f[:-5], 0x01 if "reduced:" in text else 0x00, text)
+    study("small", 0x00, SMALL_STUDY % ("4", "noise.sigma_dps"))
+    study("sweep_typo", 0x00, SMALL_STUDY % ("4", "noise.bias_walk"))
+    study("trials_overflow", 0x02, SMALL_STUDY % ("4294967297", "noise.sigma_dps"))
+    study("trials_empty", 0x00, SMALL_STUDY % ("", "noise.sigma_dps"))
+    study("duplicate_key", 0x00, SMALL_STUDY.replace("    trials: %s\n", "    trials: 2\n    trials: 0\n")
+          % "noise.sigma_dps")
+    study("long_name", 0x00, SMALL_STUDY.replace("name: mc", "name: " + "m" * 30000) % ("4", "noise.sigma_dps"))
+    study("huge_frequency", 0x00, (SMALL_STUDY % ("4", "noise.sigma_dps")).replace(
+        "    sweep:", "    motion: {kind: sine, amplitude_deg: [30, 0, 0], frequency_hz: 1e300}\n    sweep:"))
+    study("motion_dev_zero", 0x00, (SMALL_STUDY % ("4", "noise.sigma_dps")).replace(
+        "    sweep:", "    motion: {kind: file, file: /dev/zero}\n    sweep:"))
+    study("position_overflow", 0x00, """study: s
+array: {platform: testbed, faces: [1, 2147483648, -9223372036854775808]}
+runs:
+  - kind: analytic
+    name: a
+""")
+    study("alias_bomb", 0x00, "a: &a [1, 1, 1]\nb: &b [*a, *a, *a]\nc: &c [*b, *b, *b]\nstudy: x\n")
+    study("bom", 0x00, "\ufeff" + SMALL_STUDY % ("4", "noise.sigma_dps"))
+
+
+def cli_seeds(out):
+    """fuzz_cli: a command line, one argument per line."""
+    os.makedirs(f"{out}/cli", exist_ok=True)
+    lines = {
+        "simulate": "simulate\n--faces\n1-4\n--sigma\n0.04\n--bias-sigma\n0.05\n--trials\n4",
+        "simulate_quant": "simulate\n--testbed\n--quant-step\n0\n--duration\n10\n--rate-hz\n100",
+        "simulate_fusion": "simulate\n--faces\n1,3,5-8\n--fusion\nboth\n--q-rate\n1",
+        "search": "search\n--testbed\n--min-k\n1\n--max-k\n12\n--threads\n100000",
+        "search_mapping": "search\n--testbed\n--mapping\n1,14,13",
+        "optimize": "optimize\n--n\n2",
+        "geometry": "geometry\n--faces\n4294967297\n--json",
+        "allan": "allan\ndata.csv\n--taus\n0.1,1,inf\n--estimator\nmodified\n--unit\ncounts",
+        "fuse": "fuse\na.csv\nb.csv\n--sync\nresample\n--sync-rate\ninf\n--clock-offsets\n0,abc",
+        "check": "check\na.csv\n--max-lag\ninf\n--policy\ninterpolate\n--time-unit\nns",
+        "characterize": "characterize\na.csv\n--fields\n2147483647\n--time-base\nresample",
+        "run": "run\nstudy.yaml\n--seed\n-5\n--rank-timeout\nnan\n--dry-run",
+        "fdi": "fdi\n--faces\n1-6\n--sigma\n0.04\n--fault\nstep:1:0.5:10",
+        "help": "--help",
+        "sub_help": "simulate\n--help",
+    }
+    for name, text in lines.items():
+        with open(f"{out}/cli/{name}", "wb") as f:
+            f.write(text.encode())
 
 
 if __name__ == "__main__":

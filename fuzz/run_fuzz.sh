@@ -6,7 +6,7 @@
 #   usage: fuzz/run_fuzz.sh [BUILD_DIR (default build/fuzz)] [SECONDS_PER_TARGET (default 25)]
 # Build first: CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DGYROARRAY_FUZZ=ON \
 #   -DGYROARRAY_BUILD_TESTS=OFF -DGYROARRAY_BUILD_CLI=OFF && cmake --build build/fuzz \
-#   --target fuzz_text_import fuzz_table_import
+#   --target fuzz_targets
 set -u
 BUILD=${1:-build/fuzz}
 SECS=${2:-25}
@@ -24,11 +24,13 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-allocator_may_return_null=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$HERE/lsan_suppressions.txt}
 status=0
 summary=""
-for kind in text table; do
-  exe=$BUILD/bin/fuzz_${kind}_import
+# kind (seed and regression folder) : target
+for pair in text:fuzz_text_import table:fuzz_table_import study:fuzz_study_load cli:fuzz_cli; do
+  kind=${pair%%:*} target=${pair#*:}
+  exe=$BUILD/bin/$target
   [[ -x $exe ]] || { echo "missing $exe: build the fuzz targets first" >&2; exit 1; }
   mkdir -p "$WORK/$kind" "$ART/$kind"
-  log=$BUILD/fuzz_${kind}.log
+  log=$BUILD/$target.log
   # 1. Regression: every seed and reproducer once.
   if ! "$exe" -runs=0 -timeout=10 -rss_limit_mb=2048 "$SEEDS/$kind" "$HERE/regressions/$kind" >"$log.regression" 2>&1; then
     echo "REGRESSION FAILED: $kind (see $log.regression)" >&2
@@ -45,7 +47,7 @@ for kind in text table; do
   corp=$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$last")
   crashes=$(find "$ART/$kind" -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' -o -name 'oom-*' \) | wc -l)
   [[ $rc -ne 0 || $crashes -ne 0 ]] && status=1
-  summary+=$(printf '%-20s %12s %8s %8s %8s %8s\n' "fuzz_${kind}_import" "${execs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$crashes")$'\n'
+  summary+=$(printf '%-20s %12s %8s %8s %8s %8s\n' "$target" "${execs:-?}" "${cov:-?}" "${ft:-?}" "${corp:-?}" "$crashes")$'\n'
 done
 printf '%-20s %12s %8s %8s %8s %8s\n' target executions cov ft corpus crashes
 printf '%s' "$summary"

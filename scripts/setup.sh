@@ -6,7 +6,8 @@
 #   bash scripts/setup.sh test   # install what is missing, build, run the whole test suite
 #                                # (Release, warnings as errors) and the fast tests again
 #                                # under AddressSanitizer + UndefinedBehaviorSanitizer,
-#                                # and fuzzes the recorded-data readers (15 s per target)
+#                                # (clang), and fuzzes the readers, the study loader and
+#                                # the command line (15 s per target)
 #   bash scripts/setup.sh deps | build | asan | fuzz [SECONDS] | bench | figures
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,7 +19,7 @@ PACKAGES=(cmake make g++ pkg-config git
           librandom123-dev libcli11-dev nlohmann-json3-dev libfmt-dev libbenchmark-dev
           python3-numpy python3-h5py python3-matplotlib libopenmpi-dev openmpi-bin
           python3-dev pybind11-dev python3-pybind11 python3-pytest libfast-float-dev
-          clang libclang-rt-14-dev)
+          clang libclang-rt-14-dev libomp-dev)
 
 install_deps() {
   local missing=()
@@ -44,19 +45,28 @@ build_release() {
   cmake --build build/release -j"$JOBS"
 }
 
-build_asan() {
-  cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS=-O1 \
-    -DGYROARRAY_SANITIZE=ON -DGYROARRAY_WERROR=ON -DGYROARRAY_BUILD_BENCHMARKS=OFF \
-    -DGYROARRAY_BUILD_PYTHON=OFF \
+# One clang build serves the sanitizer run of the fast tests and the fuzz targets: every
+# library and test instrumented with AddressSanitizer + UndefinedBehaviorSanitizer and
+# libFuzzer's coverage hooks (harmless outside a fuzz target), -O1, line tables only.
+configure_asan() {
+  CC=clang-14 CXX=clang++-14 cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug \
+    -DCMAKE_CXX_FLAGS=-O1 -DCMAKE_CXX_FLAGS_DEBUG=-gline-tables-only \
+    -DGYROARRAY_SANITIZE=ON -DGYROARRAY_FUZZ=ON -DGYROARRAY_WERROR=ON \
+    -DGYROARRAY_BUILD_BENCHMARKS=OFF -DGYROARRAY_BUILD_PYTHON=OFF -DGYROARRAY_INSTALL=OFF \
     -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
+}
+
+build_asan() {
+  configure_asan
   # Only what the fast tests run: the test executables that are targets (a script test
-  # such as cli_cases is not) and the gyroarray binary the script tests drive.
+  # such as cli_cases is not), the gyroarray binary the script tests drive, and the fuzz
+  # targets.
   local targets known
   known=$(cmake --build build/asan --target help | awk '/^\.\.\. / {print $2}')
   targets=$( (ctest --test-dir build/asan -N -L fast | awk '/Test +#/ {print $3}'; echo gyroarray) \
              | sort -u | grep -Fxf <(echo "$known"))
   # shellcheck disable=SC2086
-  cmake --build build/asan -j"$JOBS" --target $targets
+  cmake --build build/asan -j"$JOBS" --target $targets fuzz_targets
 }
 
 BIN="$ROOT/build/release/bin/gyroarray"
@@ -105,19 +115,18 @@ run_tests() {
   build_asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
-  echo "== libFuzzer: the recorded-data readers (fuzz/README.md) =="
-  fuzz 15
+  echo "== libFuzzer: readers, study loader, command line (fuzz/README.md) =="
+  fuzz 15 built
 }
 
-# The fuzz targets (clang, ASan+UBSan): the committed reproducers once, then a fixed
-# budget per target ($1 seconds).
+# The fuzz targets (clang, ASan+UBSan, in build/asan): the seeds and committed
+# reproducers once, then a fixed budget per target ($1 seconds).
 fuzz() {
-  CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DGYROARRAY_FUZZ=ON -DGYROARRAY_BUILD_TESTS=OFF -DGYROARRAY_BUILD_CLI=OFF \
-    -DGYROARRAY_BUILD_BENCHMARKS=OFF -DGYROARRAY_BUILD_PYTHON=OFF -DGYROARRAY_MPI=OFF \
-    -DGYROARRAY_INSTALL=OFF -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
-  cmake --build build/fuzz -j"$JOBS" --target fuzz_text_import fuzz_table_import
-  bash fuzz/run_fuzz.sh build/fuzz "${1:-25}"
+  if [ "${2:-}" != built ]; then
+    configure_asan
+    cmake --build build/asan -j"$JOBS" --target fuzz_targets
+  fi
+  bash fuzz/run_fuzz.sh build/asan "${1:-25}"
 }
 
 mode=${1:-run}

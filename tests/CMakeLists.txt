@@ -1,10 +1,16 @@
 # gyroarray_add_tests(<name> SOURCES ... DEPS ...): one Catch2 executable per module,
 # registered twice with ctest: <name> runs every case not tagged [slow], <name>_slow runs
 # the [slow] cases (label "slow"). The sanitizer build runs `ctest -LE slow`.
+# Catch2's main() is compiled once (it takes as long as a large test file) and linked
+# into every test executable.
+add_library(gyroarray_catch_main STATIC ${PROJECT_SOURCE_DIR}/tests/support/catch_main.cpp)
+target_link_libraries(gyroarray_catch_main PUBLIC Catch2::Catch2 PRIVATE gyroarray_warnings
+                      gyroarray_sanitize)
+
 function(gyroarray_add_tests name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/support/catch_main.cpp ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_DEPS} gyroarray_warnings)
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE gyroarray_catch_main ${T_DEPS} gyroarray_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     GYROARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -425,6 +425,11 @@ std::string study_csv(const Study& study, const std::vector<RunOutput>& outputs)
   return to_csv(header, rows);
 }
 
+StudyFiles study_files(const std::string& out_dir, const std::string& study_name) {
+  const std::string base = (fs::path(out_dir) / study_name).string();
+  return {base + ".h5", base + ".csv", base + ".h5.partial", base + "_raw"};
+}
+
 StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
   namespace fs = std::filesystem;
   const auto t0 = std::chrono::steady_clock::now();
@@ -437,10 +442,10 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
             "smaller (trials, duration_s, window, allan) or raise the limit with --memory-limit GB",
             r.id, r.memory_bytes / 1e9, options.memory_limit_bytes / 1e9));
   ensure_writable_directory(options.out_dir);
-  const fs::path base = fs::path(options.out_dir) / study.name;
-  sum.hdf5_path = base.string() + ".h5";
-  sum.csv_path = base.string() + ".csv";
-  sum.partial_path = base.string() + ".h5.partial";
+  StudyFiles files = study_files(options.out_dir, study.name);
+  sum.hdf5_path = std::move(files.hdf5_path);
+  sum.csv_path = std::move(files.csv_path);
+  sum.partial_path = std::move(files.partial_path);
   sum.total = study.runs.size();
   // A run killed while writing (SIGKILL, power loss) leaves its temporary file behind;
   // the files it replaces were never touched.
@@ -486,7 +491,7 @@ StudyRunSummary run_study(const Study& study, const StudyRunOptions& options) {
   ctx0.seed = study.seed;
   ctx0.threads = options.threads;
   ctx0.stop = options.stop;
-  ctx0.raw_dir = base.string() + "_raw";
+  ctx0.raw_dir = std::move(files.raw_dir);
   bool stopped = false;
   auto stop = [&] {
     if (!stopped && ((options.stop_requested && options.stop_requested()) || options.stop.requested()))

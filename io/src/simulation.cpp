@@ -196,15 +196,6 @@ std::string choice(const YNode& node, const std::string& key, const std::vector<
   return node.get_choice(key, choices, fallback);
 }
 
-// A path relative to the file that names it (or, set by a flag, to the working folder).
-std::string resolve_path(const YNode& n) {
-  const std::string p = n.as_string();
-  if (p.empty()) n.fail("expected a file name");
-  if (p[0] == '/' || !n.flag().empty()) return p;
-  const std::filesystem::path base = std::filesystem::path(n.file()).parent_path();
-  return base.empty() ? p : (base / p).string();
-}
-
 sim::AxisErrors parse_noise_terms(const YNode& n) {
   sim::AxisErrors e;
   e.bias_dps = n.get_double("bias_dps", 0.0);
@@ -254,7 +245,7 @@ sim::Motion parse_motion(const YNode& n, double rate_hz) {
     if (cols.size() != 3) n["columns"].fail("expected three 1-based column numbers (x, y, z)");
     for (long long c : cols)
       if (c < 1 || c > 100000) n["columns"].fail("expected column numbers in 1..100000");
-    const std::string path = resolve_path(f);
+    const std::string path = f.as_path();
     try {
       const CsvColumns c = read_csv_columns(
           path, {static_cast<int>(cols[0]), static_cast<int>(cols[1]), static_cast<int>(cols[2])});

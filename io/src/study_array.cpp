@@ -6,18 +6,6 @@
 
 namespace gyroarray::io {
 
-namespace {
-
-std::string relative_to(const YNode& n) {
-  const std::string p = n.as_string();
-  if (p.empty()) n.fail("expected a file name");
-  if (p[0] == '/' || !n.flag().empty()) return p;
-  const auto slash = n.file().find_last_of('/');
-  return slash == std::string::npos ? p : n.file().substr(0, slash + 1) + p;
-}
-
-}  // namespace
-
 std::vector<int> yaml_index_list(const YNode& n, int count, const std::string& what) {
   std::string text;
   if (n.is_sequence()) {
@@ -42,7 +30,7 @@ YNode array_node(const YNode& run, const YNode& study_root) {
 }
 
 void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors) {
-  const std::string path = relative_to(file_node);
+  const std::string path = file_node.as_path();
   const YNode doc = [&] {
     try {
       return YNode::load_file(path);
@@ -77,7 +65,7 @@ StudyArray parse_study_array(const YNode& node) {
   }
   if (node.has("file")) {
     node.expect_keys({"file"});
-    const std::string path = relative_to(node["file"]);
+    const std::string path = node["file"].as_path();
     const YNode doc = [&] {
       try {
         return YNode::load_file(path);

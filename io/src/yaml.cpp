@@ -365,6 +365,14 @@ std::string YNode::as_string() const {
   return node_.Scalar();
 }
 
+std::string YNode::as_path() const {
+  const std::string p = as_string();
+  if (p.empty()) fail("expected a file name");
+  if (p[0] == '/' || !flag().empty()) return p;
+  const std::filesystem::path base = std::filesystem::path(file()).parent_path();
+  return base.empty() ? p : (base / p).string();
+}
+
 std::vector<double> YNode::as_doubles() const {
   if (!is_sequence()) fail("expected a list of numbers, got " + describe(node_));
   std::vector<double> out;

@@ -40,6 +40,8 @@ enum Tag : int {
   kTagBye = 5,        // worker -> 0: left the work loop
   kTagHeartbeat = 6,  // worker -> 0: empty, every heartbeat_interval_s from its MPI thread
   kTagStopped = 7,    // worker -> 0: a stop request (signal) reached it; the exit code asked for
+  kTagBeat = 8,       // 0 -> worker: empty, every heartbeat_interval_s while a run executes
+  kTagIdle = 9,       // 0 -> worker: the run has ended; rank 0 may be silent until the next beat
 };
 
 void send_bytes(const std::string& bytes, int dest, int tag) {
@@ -391,13 +393,15 @@ struct Coordinator::State {
   std::vector<Worker> workers;  // by rank; [0] unused
   std::vector<int> worker_threads;
   std::vector<Clock::time_point> last_heard;  // the last message from each rank
+  std::vector<Clock::time_point> last_sent;   // the last message to each rank
   ComputeThread local;                        // rank 0's own work thread
 
   State(const Session& s, CoordinatorOptions o)
       : session(s), options(std::move(o)),
         workers(static_cast<std::size_t>(s.size()), Worker::kUnknown),
         worker_threads(static_cast<std::size_t>(s.size()), 1),
-        last_heard(static_cast<std::size_t>(s.size()), Clock::now()) {
+        last_heard(static_cast<std::size_t>(s.size()), Clock::now()),
+        last_sent(static_cast<std::size_t>(s.size()), Clock::now()) {
     if (!(options.rank_timeout_s > 0.0) || !std::isfinite(options.rank_timeout_s))
       throw InvalidInput(fmt::format("the rank timeout must be a positive number of seconds, got {}",
                                      options.rank_timeout_s));
@@ -405,6 +409,31 @@ struct Coordinator::State {
 
   void fail(WorkFailure f) {
     if (!failure) failure = std::move(f);
+  }
+
+  void send(const std::string& bytes, int rank, int tag) {
+    send_bytes(bytes, rank, tag);
+    last_sent[static_cast<std::size_t>(rank)] = Clock::now();
+  }
+
+  bool reachable(int rank) const {
+    const Worker w = workers[static_cast<std::size_t>(rank)];
+    return w != Worker::kGone && w != Worker::kLost;
+  }
+
+  // While a run executes, every rank hears from rank 0 at least every heartbeat interval
+  // (a task or a beat): a stopped or hung rank 0 is noticed by the others.
+  void beat() {
+    const Clock::duration every = to_duration(heartbeat_interval_s(options.rank_timeout_s));
+    for (int r = 1; r < session.size(); ++r)
+      if (reachable(r) && Clock::now() - last_sent[static_cast<std::size_t>(r)] >= every)
+        send(std::string(), r, kTagBeat);
+  }
+
+  // The run has ended: rank 0 writes its results and may be silent for a while.
+  void idle() {
+    for (int r = 1; r < session.size(); ++r)
+      if (reachable(r)) send(std::string(), r, kTagIdle);
   }
 
   // One pending message from any rank; every message is a sign of life.
@@ -486,9 +515,11 @@ class Execution {
       activity = collect_local(activity ? std::chrono::microseconds(0) : backoff.next()) || activity;
       if (activity) backoff.reset();
       watch_ranks();
+      s_.beat();
       report_local_progress();
     }
     s_.local.cancel();
+    s_.idle();
     // Tasks still out on other ranks: their results are discarded by shutdown().
   }
 
@@ -548,7 +579,7 @@ class Execution {
       if (s_.workers[i] != Worker::kReady) continue;
       std::optional<Task> t = next_task(s_.worker_threads[i]);
       if (!t) return;
-      send_bytes(encode_task(*t), r, kTagTask);
+      s_.send(encode_task(*t), r, kTagTask);
       s_.workers[i] = Worker::kBusy;
       outstanding_[t->id] = {r, *t};
     }
@@ -794,8 +825,8 @@ bool Coordinator::shutdown() {
   int remaining = 0;
   for (int r = 1; r < P; ++r) {
     const auto i = static_cast<std::size_t>(r);
-    if (s.workers[i] == State::Worker::kLost || s.workers[i] == State::Worker::kGone) continue;
-    send_bytes(std::string(), r, kTagStop);
+    if (!s.reachable(r)) continue;
+    s.send(std::string(), r, kTagStop);
     ++remaining;
   }
   const auto deadline = Clock::now() + to_duration(s.options.shutdown_timeout_s);
@@ -865,22 +896,26 @@ class WorkerLoop {
         ctx, true);
   }
 
-  // Until rank 0 says stop.
-  void run() {
+  // Until rank 0 says stop (nullopt), or rank 0 is lost: silent for longer than the rank
+  // timeout while a run executes (its beats stopped).
+  std::optional<WorkFailure> run() {
     Backoff backoff;
     for (;;) {
       bool activity = announce_when_loaded();
       activity = notice_stop_request() || activity;
       activity = forward_result() || activity;
       if (std::optional<Message> m = try_receive(0)) {
+        last_heard_ = Clock::now();
         handle(*m);
         activity = true;
       }
       if (leaving_ && !compute_.busy() && ready_sent_) {
         compute_.join();
         send(std::string(), kTagBye);
-        return;
+        return std::nullopt;
       }
+      if (watching_ && !leaving_ && seconds_since(last_heard_) > options_.rank_timeout_s)
+        return coordinator_lost();
       if (Clock::now() - last_sent_ >= heartbeat_) send(std::string(), kTagHeartbeat);
       if (activity) {
         backoff.reset();
@@ -929,7 +964,25 @@ class WorkerLoop {
     return true;
   }
 
+  // Rank 0 stopped answering: the unit running is interrupted (a unit checks for stops
+  // often, so this takes well under a second) and the failure returned to the caller.
+  WorkFailure coordinator_lost() {
+    WorkFailure f;
+    f.rank = 0;
+    f.lost = true;
+    f.silent_s = seconds_since(last_heard_);
+    f.message = fmt::format("rank timeout {:g} s", options_.rank_timeout_s);
+    compute_.cancel();
+    // Not for longer: a unit that does not check for stops must not delay the abort.
+    if (compute_.settle(Clock::now() + std::chrono::seconds(2))) compute_.join();
+    if (options_.on_coordinator_lost) options_.on_coordinator_lost(f);
+    compute_.join();
+    return f;
+  }
+
   void handle(const Message& m) {
+    if (m.tag == kTagBeat || m.tag == kTagTask) watching_ = true;
+    if (m.tag == kTagIdle) watching_ = false;
     if (m.tag == kTagStop) {
       leaving_ = true;  // leaves once the unit running (interrupted) has returned
       compute_.cancel();
@@ -950,6 +1003,8 @@ class WorkerLoop {
   std::optional<Study> study_;
   std::string load_error_;
   Clock::time_point last_sent_ = Clock::now();
+  Clock::time_point last_heard_ = Clock::now();  // the last message from rank 0
+  bool watching_ = false;  // rank 0 is executing a run: its beats are due
   bool ready_sent_ = false, stopped_ = false, leaving_ = false;
   std::optional<std::pair<Task, TaskResult>> finished_;  // the compute thread's last task
   ComputeThread compute_;  // last: joined before the study it runs is destroyed
@@ -957,10 +1012,10 @@ class WorkerLoop {
 
 }  // namespace
 
-void serve_work_units(const Session& session, const std::function<Study()>& load,
-                      const WorkerOptions& options) {
+std::optional<WorkFailure> serve_work_units(const Session& session, const std::function<Study()>& load,
+                                            const WorkerOptions& options) {
   (void)session;
-  WorkerLoop(load, options).run();
+  return WorkerLoop(load, options).run();
 }
 
 }  // namespace gyroarray::mpi

@@ -417,111 +417,136 @@ TrialStats MonteCarlo::empty_stats() const {
   return s;
 }
 
-void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
-                           TimeSeries* series, const core::StopToken& stop, RawSink* raw) const {
-  const int n = rows_, d = dim_;
-  const SimOptions& o = options_;
-  const double dt = 1.0 / o.rate_hz;
-  const std::int64_t Nc = o.calibration_epochs();
-  const std::int64_t total = Nc + o.epochs();
-  const auto trial32 = static_cast<std::uint32_t>(trial);
-  const bool has_motion = o.motion.kind != MotionKind::kStatic;
-  const bool quantized = o.quantization != Quantization::kNone;
-  const bool truncate = o.quantization == Quantization::kTruncate;
-  const double q = o.quant_step_dps, inv_q = quantized ? 1.0 / q : 1.0;
-  const double fs = o.full_scale_dps;
-  const std::size_t B = kBlockEpochs;
+// One trial, block by block: the per-trial draws, then for each block of epochs the
+// inputs (noise, motion, input faults), the measurements (composition, saturation and
+// quantization, raw outputs, output faults) and their processing (bias handling, fusion,
+// detection, statistics).
+class MonteCarlo::Trial {
+ public:
+  Trial(const MonteCarlo& mc, std::int64_t trial, Workspace& ws, TrialStats& stats,
+        TimeSeries* series, RawSink* raw)
+      : mc_(mc), o_(mc.options_), ws_(ws), stats_(stats), series_(series), raw_(raw),
+        n_(mc.rows_), d_(mc.dim_), trial_(trial), trial32_(static_cast<std::uint32_t>(trial)),
+        dt_(1.0 / o_.rate_hz), Nc_(o_.calibration_epochs()), total_(Nc_ + o_.epochs()),
+        has_motion_(o_.motion.kind != MotionKind::kStatic),
+        quantized_(o_.quantization != Quantization::kNone),
+        q_(o_.quant_step_dps), inv_q_(quantized_ ? 1.0 / q_ : 1.0),
+        has_common_(o_.common_mode_rho > 0.0), has_chol_(mc.chol_.size() > 0),
+        // Input faults are added to x before composing, so they need the path that reads x.
+        epoch_major_(has_chol_ || has_common_ || has_motion_ || mc.faults_),
+        ld_((static_cast<std::size_t>(n_) + 15) / 16 * 16), angle_(static_cast<std::size_t>(d_), 0.0) {
+    draw_per_trial();
+    start();
+  }
+
+  void run(const core::StopToken& stop) {
+    for (std::int64_t e0 = 0; e0 < total_; e0 += static_cast<std::int64_t>(kB)) {
+      if (stop.requested()) throw core::Interrupted("the simulation was stopped");
+      const std::size_t nb = static_cast<std::size_t>(std::min<std::int64_t>(kB, total_ - e0));
+      draw_inputs(e0, nb);
+      measure(e0, nb);
+      process(nb);
+    }
+    for (int i = 0; i < d_; ++i) stats_.angle_end[i].add(angle_[static_cast<std::size_t>(i)]);
+    if (mc_.fusion_) mc_.fusion_->end_trial(ws_.fusion, stats_.fusion);
+    if (ws_.monitor) ws_.monitor->finish_trial(stats_.detection);
+  }
+
+ private:
+  static constexpr std::size_t kB = kBlockEpochs;
+
+  StreamAddress stream(StreamKind kind, int r) const {
+    if (r < 0) return {o_.seed, trial32_, stream_id(kind, 0, 0)};
+    return {o_.seed, trial32_, stream_id(kind, mc_.row_index_[r].first, mc_.row_index_[r].second)};
+  }
+  Eigen::Vector3d true_rate(std::int64_t e) const {
+    if (!has_motion_ || e < Nc_) return Eigen::Vector3d::Zero();
+    return o_.motion.rate_at(e - Nc_, o_.rate_hz);
+  }
 
   // Per-trial draws: turn-on bias, scale factor, misalignment, Gauss-Markov start.
-  ws.bias_on.assign(n, 0.0);
-  ws.walk.assign(n, 0.0);
-  ws.gm.assign(n, 0.0);
-  ws.phi.assign(n, 0.0);
-  ws.drive.assign(n, 0.0);
-  ws.walk_step.assign(n, 0.0);
-  ws.H_true = H_;
-  bool has_walk = false, has_gm = false;
-  float z8[8];
-  for (int r = 0; r < n; ++r) {
-    const AxisErrors& e = errors_[r];
-    const auto [sensor, axis] = row_index_[r];
-    fill_normals({o.seed, trial32, stream_id(StreamKind::kPerTrial, sensor, axis)}, 0, 8, z8);
-    ws.bias_on[r] = e.bias_dps + e.bias_sigma_dps * z8[0];
-    if (e.scale_factor_sigma > 0.0 || e.misalignment_sigma_deg > 0.0) {
-      Eigen::Vector3d dir = Eigen::Vector3d::Zero();
-      dir.head(d) = H_.row(r).transpose();
-      const double s = deg_to_rad(e.misalignment_sigma_deg);
-      Eigen::Vector3d theta(s * z8[2], s * z8[3], s * z8[4]);
-      if (d == 2) theta.head<2>().setZero();  // planar: rotate within the plane only
-      const Eigen::Vector3d moved = geometry::rotation_from_vector(theta) * dir;
-      ws.H_true.row(r) = (1.0 + e.scale_factor_sigma * z8[1]) * moved.head(d).transpose();
-    }
-    if (e.gm_sigma_dps > 0.0) {
-      has_gm = true;
-      ws.phi[r] = std::exp(-dt / e.gm_tau_s);  // exact discretisation
-      ws.drive[r] = e.gm_sigma_dps * std::sqrt(1.0 - ws.phi[r] * ws.phi[r]);
-      ws.gm[r] = e.gm_sigma_dps * z8[5];       // stationary start
-    }
-    if (e.bias_walk_dps_rt_s > 0.0) {
-      has_walk = true;
-      ws.walk_step[r] = e.bias_walk_dps_rt_s * std::sqrt(dt);
+  void draw_per_trial() {
+    const int n = n_, d = d_;
+    Workspace& ws = ws_;
+    ws.bias_on.assign(n, 0.0);
+    ws.walk.assign(n, 0.0);
+    ws.gm.assign(n, 0.0);
+    ws.phi.assign(n, 0.0);
+    ws.drive.assign(n, 0.0);
+    ws.walk_step.assign(n, 0.0);
+    ws.H_true = mc_.H_;
+    float z8[8];
+    for (int r = 0; r < n; ++r) {
+      const AxisErrors& e = mc_.errors_[r];
+      fill_normals(stream(StreamKind::kPerTrial, r), 0, 8, z8);
+      ws.bias_on[r] = e.bias_dps + e.bias_sigma_dps * z8[0];
+      if (e.scale_factor_sigma > 0.0 || e.misalignment_sigma_deg > 0.0) {
+        Eigen::Vector3d dir = Eigen::Vector3d::Zero();
+        dir.head(d) = mc_.H_.row(r).transpose();
+        const double s = deg_to_rad(e.misalignment_sigma_deg);
+        Eigen::Vector3d theta(s * z8[2], s * z8[3], s * z8[4]);
+        if (d == 2) theta.head<2>().setZero();  // planar: rotate within the plane only
+        const Eigen::Vector3d moved = geometry::rotation_from_vector(theta) * dir;
+        ws.H_true.row(r) = (1.0 + e.scale_factor_sigma * z8[1]) * moved.head(d).transpose();
+      }
+      if (e.gm_sigma_dps > 0.0) {
+        has_gm_ = true;
+        ws.phi[r] = std::exp(-dt_ / e.gm_tau_s);  // exact discretisation
+        ws.drive[r] = e.gm_sigma_dps * std::sqrt(1.0 - ws.phi[r] * ws.phi[r]);
+        ws.gm[r] = e.gm_sigma_dps * z8[5];        // stationary start
+      }
+      if (e.bias_walk_dps_rt_s > 0.0) {
+        has_walk_ = true;
+        ws.walk_step[r] = e.bias_walk_dps_rt_s * std::sqrt(dt_);
+      }
     }
   }
-  if (fusion_) fusion_->start_trial(ws.fusion, ws.bias_on.data());
-  const bool has_common = o.common_mode_rho > 0.0;
-  const bool has_chol = chol_.size() > 0;
-  // Input faults are added to x before composing, so they need the path that reads x.
-  const ComposeRowsFn compose = pick_compose(has_chol || has_common || has_motion || faults_, has_walk,
-                                             has_gm, quantized ? (truncate ? 2 : 1) : 0);
 
-  ws.z.resize(B);
-  ws.x.resize(B * n);
-  // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
-  const std::size_t ld = (static_cast<std::size_t>(n) + 15) / 16 * 16;
-  ws.zw.resize(B * ld);
-  if (has_walk) ws.zk.resize(B * ld);
-  if (has_gm) ws.zg.resize(B * ld);
-  ws.common.resize(has_common ? B : 0);
-  ws.zc.resize(has_chol ? B * n : 0);
-  if (!ws.remover) ws.remover.emplace(n, o.bias_removal(), ws.bias_on.data());
-  ws.remover->reset(ws.bias_on.data());
-  ws.y.resize(B * n);
-  ws.yem.resize(B * n);
-  ws.fused.resize(B * d);
-  ws.w_out.resize(B * d);
-  ws.out_epoch.resize(B);
-
-  std::vector<double> angle(d, 0.0);
-  if (series) {
-    series->trial = trial;
-    series->first_epoch = -1;
-    series->channel_error_dps.assign(n, {});
-    series->fused_error_dps.assign(d, {});
-    series->angle_error_deg.assign(d, {});
-  }
-  auto stream = [&](StreamKind kind, int r) -> StreamAddress {
-    if (r < 0) return {o.seed, trial32, stream_id(kind, 0, 0)};
-    return {o.seed, trial32, stream_id(kind, row_index_[r].first, row_index_[r].second)};
-  };
-  auto true_rate = [&](std::int64_t e) -> Eigen::Vector3d {
-    if (!has_motion || e < Nc) return Eigen::Vector3d::Zero();
-    return o.motion.rate_at(e - Nc, o.rate_hz);
-  };
-  if (faults_) faults_->start_trial(ws.fault_state);
-  if (detection_) {
-    if (!ws.monitor) ws.monitor.emplace(*detection_);
-    ws.monitor->start_trial();
+  // The buffers of a block, the bias remover, the filter, faults and detection.
+  void start() {
+    const int n = n_, d = d_;
+    Workspace& ws = ws_;
+    if (mc_.fusion_) mc_.fusion_->start_trial(ws.fusion, ws.bias_on.data());
+    const bool truncate = o_.quantization == Quantization::kTruncate;
+    compose_ = pick_compose(epoch_major_, has_walk_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
+    ws.z.resize(kB);
+    ws.x.resize(kB * n);
+    // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
+    ws.zw.resize(kB * ld_);
+    if (has_walk_) ws.zk.resize(kB * ld_);
+    if (has_gm_) ws.zg.resize(kB * ld_);
+    ws.common.resize(has_common_ ? kB : 0);
+    ws.zc.resize(has_chol_ ? kB * n : 0);
+    if (!ws.remover) ws.remover.emplace(n, o_.bias_removal(), ws.bias_on.data());
+    ws.remover->reset(ws.bias_on.data());
+    ws.y.resize(kB * n);
+    ws.yem.resize(kB * n);
+    ws.fused.resize(kB * d);
+    ws.w_out.resize(kB * d);
+    ws.out_epoch.resize(kB);
+    if (series_) {
+      series_->trial = trial_;
+      series_->first_epoch = -1;
+      series_->channel_error_dps.assign(n, {});
+      series_->fused_error_dps.assign(d, {});
+      series_->angle_error_deg.assign(d, {});
+    }
+    if (mc_.faults_) mc_.faults_->start_trial(ws.fault_state);
+    if (mc_.detection_) {
+      if (!ws.monitor) ws.monitor.emplace(*mc_.detection_);
+      ws.monitor->start_trial();
+    }
   }
 
-  for (std::int64_t e0 = 0; e0 < total; e0 += static_cast<std::int64_t>(B)) {
-    if (stop.requested()) throw core::Interrupted("the simulation was stopped");
-    const std::size_t nb = static_cast<std::size_t>(std::min<std::int64_t>(B, total - e0));
+  // Steps 1-3b of a block: what reaches the sensors before they measure it.
+  void draw_inputs(std::int64_t e0, std::size_t nb) {
+    const int n = n_, d = d_;
+    Workspace& ws = ws_;
     const auto first = static_cast<std::uint64_t>(e0);
     double* x = ws.x.data();
     // 1. White noise: into per-row stream buffers (fast path), or epoch-major into x
     //    when it is correlated (Cholesky of R, common mode) or motion is added.
-    const bool extra = has_chol || has_common || has_motion || faults_;
-    if (has_chol) {
+    if (has_chol_) {
       for (int r = 0; r < n; ++r) {
         fill_normals(stream(StreamKind::kCorrelated, r), first, nb, ws.z.data());
         for (std::size_t j = 0; j < nb; ++j) ws.zc[j * n + r] = ws.z[j];
@@ -530,36 +555,36 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
         const double* zj = &ws.zc[j * n];
         for (int r = 0; r < n; ++r) {
           double acc = 0.0;
-          for (int c = 0; c <= r; ++c) acc += chol_(r, c) * zj[c];
+          for (int c = 0; c <= r; ++c) acc += mc_.chol_(r, c) * zj[c];
           x[j * n + r] = acc;
         }
       }
-    } else if (extra) {
+    } else if (epoch_major_) {
       for (int r = 0; r < n; ++r) {
         fill_normals(stream(StreamKind::kWhite, r), first, nb, ws.z.data());
-        const double sg = sigma_indep_[r];
+        const double sg = mc_.sigma_indep_[r];
         for (std::size_t j = 0; j < nb; ++j) x[j * n + r] = sg * static_cast<double>(ws.z[j]);
       }
     } else {
-      fill_normals_interleaved(o.seed, trial32, streams_white_.data(), streams_white_.size(), first,
-                               nb, ws.zw.data(), ld);
+      fill_normals_interleaved(o_.seed, trial32_, mc_.streams_white_.data(), mc_.streams_white_.size(),
+                               first, nb, ws.zw.data(), ld_);
     }
-    if (has_common) {
+    if (has_common_) {
       fill_normals(stream(StreamKind::kCommonMode, -1), first, nb, ws.z.data());
       for (std::size_t j = 0; j < nb; ++j) ws.common[j] = ws.z[j];
       for (std::size_t j = 0; j < nb; ++j)
-        for (int r = 0; r < n; ++r) x[j * n + r] += sigma_common_[r] * ws.common[j];
+        for (int r = 0; r < n; ++r) x[j * n + r] += mc_.sigma_common_[r] * ws.common[j];
     }
     // 2. Random-walk and Gauss-Markov drives (rows without the term stay zero).
     //    Every row is drawn (a row without the term has a zero step, so its state stays 0).
-    if (has_walk)
-      fill_normals_interleaved(o.seed, trial32, streams_walk_.data(), streams_walk_.size(), first,
-                               nb, ws.zk.data(), ld);
-    if (has_gm)
-      fill_normals_interleaved(o.seed, trial32, streams_gm_.data(), streams_gm_.size(), first, nb,
-                               ws.zg.data(), ld);
+    if (has_walk_)
+      fill_normals_interleaved(o_.seed, trial32_, mc_.streams_walk_.data(), mc_.streams_walk_.size(),
+                               first, nb, ws.zk.data(), ld_);
+    if (has_gm_)
+      fill_normals_interleaved(o_.seed, trial32_, mc_.streams_gm_.data(), mc_.streams_gm_.size(), first,
+                               nb, ws.zg.data(), ld_);
     // 3. True motion projected on the (perturbed) axes.
-    if (has_motion) {
+    if (has_motion_) {
       for (std::size_t j = 0; j < nb; ++j) {
         const Eigen::Vector3d w = true_rate(e0 + static_cast<std::int64_t>(j));
         for (int r = 0; r < n; ++r) {
@@ -570,96 +595,137 @@ void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
       }
     }
     // 3b. Input faults (sim/faults.hpp), before saturation and quantization.
-    if (faults_ && faults_->has_input_faults())
-      faults_->add_inputs(o.seed, trial32, e0, nb, n, x, ws.H_true, true_rate, ws.fault_scratch);
+    if (mc_.faults_ && mc_.faults_->has_input_faults()) {
+      auto rate = [this](std::int64_t e) { return true_rate(e); };
+      mc_.faults_->add_inputs(o_.seed, trial32_, e0, nb, n, x, ws.H_true, rate, ws.fault_scratch);
+    }
+  }
+
+  // Steps 4-4b: the sensors' outputs, as a user of the array would record them.
+  void measure(std::int64_t e0, std::size_t nb) {
+    const int n = n_;
+    Workspace& ws = ws_;
+    double* x = ws.x.data();
     // 4. m = H w + errors, then saturation and quantization per axis.
-    compose(nb, n, ld, ws.zw.data(), sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
-            ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
-            ws.bias_on.data(), fs, q, inv_q, x);
-    if (raw) {  // the raw outputs of this trial, with the true rate
+    compose_(nb, n, ld_, ws.zw.data(), mc_.sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
+             ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
+             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x);
+    // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
+    const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
+    std::uint64_t clipped = 0;
+    for (std::size_t k = 0; k < nb * static_cast<std::size_t>(n); ++k) clipped += std::abs(x[k]) >= edge;
+    stats_.saturated += clipped;
+    // 4b. Output faults (stuck, dropout) on the quantized samples.
+    if (mc_.faults_ && mc_.faults_->has_output_faults()) mc_.faults_->apply_outputs(ws.fault_state, e0, nb, n, x);
+    if (raw_) {  // the raw outputs of this trial (output faults included), with the true rate
       ws.w_raw.assign(nb * 3, 0.0);
-      if (has_motion)
+      if (has_motion_)
         for (std::size_t j = 0; j < nb; ++j) {
           const Eigen::Vector3d w = true_rate(e0 + static_cast<std::int64_t>(j));
           for (int c = 0; c < 3; ++c) ws.w_raw[j * 3 + static_cast<std::size_t>(c)] = w(c);
         }
-      raw->block(trial, e0, nb, x, ws.w_raw.data());
+      raw_->block(trial_, e0, nb, x, ws.w_raw.data());
     }
-    // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
-    {
-      const double edge = fs - (quantized ? q : 0.0);
-      std::uint64_t clipped = 0;
-      for (std::size_t k = 0; k < nb * static_cast<std::size_t>(n); ++k) clipped += std::abs(x[k]) >= edge;
-      stats.saturated += clipped;
-    }
-    // 4b. Output faults (stuck, dropout) on the quantized samples.
-    if (faults_ && faults_->has_output_faults()) faults_->apply_outputs(ws.fault_state, e0, nb, n, x);
-    if (fusion_) fusion_->raw_block(ws.fusion, x, nb, e0, stats.fusion);  // the filter path
+    if (mc_.fusion_) mc_.fusion_->raw_block(ws.fusion, x, nb, e0, stats_.fusion);  // the filter path
+  }
+
+  // Steps 5-7: bias handling, fusion, detection, statistics of the block.
+  void process(std::size_t nb) {
+    const int n = n_, d = d_;
+    Workspace& ws = ws_;
     // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out].
-    const std::size_t ystride = B;
-    const std::size_t nout = ws.remover->process(x, nb, ws.yem.data(), ws.out_epoch.data());
+    const std::size_t ystride = kB;
+    const std::size_t nout = ws.remover->process(ws.x.data(), nb, ws.yem.data(), ws.out_epoch.data());
     transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
-    if (nout == 0) continue;
+    if (nout == 0) return;
     // 6. Errors: channels against the nominal projection, fused (WLS) against the truth.
-    if (has_motion) {
+    if (has_motion_) {
       for (std::size_t k = 0; k < nout; ++k) {
         const Eigen::Vector3d w = true_rate(ws.out_epoch[k]);
         for (int c = 0; c < d; ++c) ws.w_out[k * d + c] = w(c);
       }
     }
-    fuse_block(nout, n, d, fusion_rowmajor_.data(), ws.y.data(), ystride,
-               has_motion ? ws.w_out.data() : nullptr, ws.fused.data(), B);
-    if (fusion_) fusion_->wls_block(ws.fusion, ws.fused.data(), B, nout, ws.out_epoch.data());
+    fuse_block(nout, n, d, mc_.fusion_rowmajor_.data(), ws.y.data(), ystride,
+               has_motion_ ? ws.w_out.data() : nullptr, ws.fused.data(), kB);
+    if (mc_.fusion_) mc_.fusion_->wls_block(ws.fusion, ws.fused.data(), kB, nout, ws.out_epoch.data());
     // 6b. Fault detection, isolation and reconfiguration on what the fusion saw.
     if (ws.monitor)
-      ws.monitor->process(ws.yem.data(), nout, ws.out_epoch.data(), has_motion ? ws.w_out.data() : nullptr,
-                          ws.fused.data(), B, stats.detection);
-    if (has_motion) {
+      ws.monitor->process(ws.yem.data(), nout, ws.out_epoch.data(), has_motion_ ? ws.w_out.data() : nullptr,
+                          ws.fused.data(), kB, stats_.detection);
+    if (has_motion_) {
       for (int r = 0; r < n; ++r) {
         double* yr = &ws.y[r * ystride];
         for (std::size_t k = 0; k < nout; ++k) {
           double p = 0.0;
-          for (int c = 0; c < d; ++c) p += H_(r, c) * ws.w_out[k * d + c];
+          for (int c = 0; c < d; ++c) p += mc_.H_(r, c) * ws.w_out[k * d + c];
           yr[k] -= p;
         }
       }
     }
-    // 7. Streaming statistics, histograms, integrated angle, time series.
-    for (int r = 0; r < n; ++r) stats.channels[r].add_block(&ws.y[r * ystride], nout);
-    for (int i = 0; i < d; ++i) stats.fused[i].add_block(&ws.fused[i * B], nout);
-    if (!stats.channel_histograms.empty()) {
+    accumulate(nout);
+  }
+
+  // 7. Streaming statistics, histograms, integrated angle, time series.
+  void accumulate(std::size_t nout) {
+    const int n = n_, d = d_;
+    const Workspace& ws = ws_;
+    const std::size_t ystride = kB;
+    for (int r = 0; r < n; ++r) stats_.channels[r].add_block(&ws.y[r * ystride], nout);
+    for (int i = 0; i < d; ++i) stats_.fused[i].add_block(&ws.fused[i * kB], nout);
+    if (!stats_.channel_histograms.empty()) {
       for (int r = 0; r < n; ++r)
-        for (std::size_t k = 0; k < nout; ++k) stats.channel_histograms[r].add(ws.y[r * ystride + k]);
+        for (std::size_t k = 0; k < nout; ++k) stats_.channel_histograms[r].add(ws.y[r * ystride + k]);
       for (int i = 0; i < d; ++i)
-        for (std::size_t k = 0; k < nout; ++k) stats.fused_histograms[i].add(ws.fused[i * B + k]);
+        for (std::size_t k = 0; k < nout; ++k) stats_.fused_histograms[i].add(ws.fused[i * kB + k]);
     }
-    if (series && series->first_epoch < 0) series->first_epoch = ws.out_epoch[0];
+    if (series_ && series_->first_epoch < 0) series_->first_epoch = ws.out_epoch[0];
     for (int i = 0; i < d; ++i) {
-      const double* fi = &ws.fused[i * B];
-      double a = angle[i];
-      if (series) {
-        auto& out = series->angle_error_deg[i];
+      const double* fi = &ws.fused[i * kB];
+      double a = angle_[static_cast<std::size_t>(i)];
+      if (series_) {
+        auto& out = series_->angle_error_deg[i];
         for (std::size_t k = 0; k < nout; ++k) {
-          a += fi[k] * dt;
+          a += fi[k] * dt_;
           out.push_back(a);
         }
       } else {
-        for (std::size_t k = 0; k < nout; ++k) a += fi[k] * dt;
+        for (std::size_t k = 0; k < nout; ++k) a += fi[k] * dt_;
       }
-      angle[i] = a;
+      angle_[static_cast<std::size_t>(i)] = a;
     }
-    if (series) {
+    if (series_) {
       for (int r = 0; r < n; ++r)
-        series->channel_error_dps[r].insert(series->channel_error_dps[r].end(), &ws.y[r * ystride],
-                                            &ws.y[r * ystride] + nout);
+        series_->channel_error_dps[r].insert(series_->channel_error_dps[r].end(), &ws.y[r * ystride],
+                                             &ws.y[r * ystride] + nout);
       for (int i = 0; i < d; ++i)
-        series->fused_error_dps[i].insert(series->fused_error_dps[i].end(), &ws.fused[i * B],
-                                          &ws.fused[i * B] + nout);
+        series_->fused_error_dps[i].insert(series_->fused_error_dps[i].end(), &ws.fused[i * kB],
+                                           &ws.fused[i * kB] + nout);
     }
   }
-  for (int i = 0; i < d; ++i) stats.angle_end[i].add(angle[i]);
-  if (fusion_) fusion_->end_trial(ws.fusion, stats.fusion);
-  if (ws.monitor) ws.monitor->finish_trial(stats.detection);
+
+  const MonteCarlo& mc_;
+  const SimOptions& o_;
+  Workspace& ws_;
+  TrialStats& stats_;
+  TimeSeries* series_;
+  RawSink* raw_;
+  const int n_, d_;
+  const std::int64_t trial_;
+  const std::uint32_t trial32_;
+  const double dt_;
+  const std::int64_t Nc_, total_;
+  const bool has_motion_, quantized_;
+  const double q_, inv_q_;
+  const bool has_common_, has_chol_, epoch_major_;
+  const std::size_t ld_;
+  bool has_walk_ = false, has_gm_ = false;  // set by the per-trial draws
+  ComposeRowsFn compose_ = nullptr;
+  std::vector<double> angle_;  // integrated fused error [deg] per axis
+};
+
+void MonteCarlo::run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats,
+                           TimeSeries* series, const core::StopToken& stop, RawSink* raw) const {
+  Trial(*this, trial, ws, stats, series, raw).run(stop);
 }
 
 TrialSet MonteCarlo::run(std::int64_t begin, std::int64_t end, const ProgressCallback& progress,

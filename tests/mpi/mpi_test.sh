@@ -9,9 +9,10 @@
 # MODE stall:     rank 1 is stopped (SIGSTOP) in the middle of the run: rank 0 must end the
 #                 job within the rank timeout + a few seconds, with exit code 3, a message
 #                 naming the rank and how long it was silent, and a resumable partial file;
-#                 resuming gives the reference results bit for bit.
-# MODE signal:    SIGTERM to mpirun, then SIGINT to rank 0 alone (resuming the first
-#                 partial), then SIGTERM to rank 1 alone (a fresh run), each in the middle
+#                 resuming gives the reference results bit for bit. Then rank 0 is stopped:
+#                 rank 1 must end the job the same way (exit 3, naming rank 0).
+# MODE signal:    SIGTERM to mpirun, then SIGINT to rank 0 alone, then SIGTERM to rank 1
+#                 alone (each a fresh run after resuming the last), each in the middle
 #                 of the run: each ends the job within a few seconds with the finished
 #                 runs kept (exit 130 / 143 from rank 0; mpirun itself reports 1 when it
 #                 was the one signalled); resuming gives the reference results bit for bit.
@@ -219,6 +220,36 @@ YAML
       || fail "the error must name the rank and how long it was silent"
     check_partial "$dir.err"
     resume_and_compare
+    # 3. Rank 0 stopped (SIGSTOP) in the middle of the study: rank 1 hears no beat for the
+    #    rank timeout and ends the job (MPI_Abort, exit code 3), naming rank 0; the
+    #    stopped rank 0 is not left behind, and its partial file resumes bit for bit.
+    rm -f "$dir/$name.h5" "$dir/$name.csv"
+    start_job "$dir.err0" --rank-timeout "$timeout_s"
+    wait_first_point "$dir.err0"
+    coordinator=$(rank_pid 0)
+    kill -STOP "$coordinator"
+    t0=$(now)
+    wait_job
+    cat "$dir.err0" >&2
+    echo "rank 0 stopped: the job ended ${took} s later with exit code $rc (rank timeout ${timeout_s} s)"
+    for _ in $(seq 50); do
+      state=$(awk '/^State:/ { print $2 }' "/proc/$coordinator/status" 2> "$dir.kill" || true)
+      [ -z "$state" ] || [ "$state" = Z ] && break
+      sleep 0.1
+    done
+    if [ -n "$state" ] && [ "$state" != Z ]; then
+      kill -KILL "$coordinator"
+      fail "the stopped rank 0 was left behind (state $state)"
+    fi
+    [ "$rc" -eq 3 ] || fail "a lost rank 0 must end the job with exit code 3, got $rc"
+    awk -v t="$took" -v l="$timeout_s" 'BEGIN { exit !(t <= l + 5) }' \
+      || fail "the job must end within the rank timeout + 5 s, took ${took} s"
+    grep -Eq "rank 1: rank 0 stopped answering: nothing heard from it for [0-9.]+ s" "$dir.err0" \
+      || fail "the error must name rank 0 and how long it was silent"
+    [ -f "$dir/$name.h5.partial" ] || fail "the partial file must exist"
+    [ ! -f "$dir/$name.h5" ] || fail "no final results after an interrupted run"
+    grep -q "finished runs kept in $dir/$name.h5.partial" "$dir.err0" || fail "the message must point to the partial file"
+    resume_and_compare
     ;;
   signal)
     dir=$out/signal
@@ -226,7 +257,9 @@ YAML
     # 1. SIGTERM to mpirun, which passes it on to every rank (Open MPI 4.1: about 1 s
     #    later; mpirun then exits 1 whatever the ranks returned).
     signal_case "$dir.err1" TERM mpirun any 1
-    # 2. SIGINT to rank 0 alone (resuming the first partial): rank 0 exits 130, mpirun with it.
+    resume_and_compare
+    # 2. SIGINT to rank 0 alone (a fresh run): rank 0 exits 130, mpirun with it.
+    rm -f "$dir/$name.h5" "$dir/$name.csv"
     signal_case "$dir.err2" INT 0 130 0
     resume_and_compare
     # 3. SIGTERM to rank 1 alone (a fresh run): it tells rank 0, which stops the whole

@@ -1,6 +1,6 @@
 # Study for the MPI stall and signal tests (tests/mpi/CMakeLists.txt, mpi_test.sh modes
 # stall and signal): twelve Monte-Carlo run points of several trial chunks each, long enough
-# (about 4 s on one core) for a rank to be stopped or signalled in the middle of it.
+# (about 3 s on two ranks of a quiet 2-core machine) for a rank to be stopped or signalled in the middle of it.
 study: mpi_stall
 description: "MPI stall and signal check"
 seed: 11
@@ -18,7 +18,7 @@ runs:
   - kind: monte_carlo
     name: mc
     rate_hz: 200
-    duration_s: 180
+    duration_s: 360
     trials: 256
     trials_per_chunk: 8
     noise: {bias_sigma_dps: 0.01}

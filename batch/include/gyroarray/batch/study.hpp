@@ -148,6 +148,14 @@ std::string study_report(const Study& study, const StudyRunSummary& summary);
 /// out_dir/<study>.h5 and out_dir/<study>.csv atomically and removes the partial file.
 StudyRunSummary run_study(const Study& study, const StudyRunOptions& options);
 
+/// Where run_study writes a study's files in `out_dir`: <name>.h5, <name>.csv, the
+/// partial file <name>.h5.partial (finished run points of an unfinished run) and the
+/// folder of raw outputs <name>_raw/.
+struct StudyFiles {
+  std::string hdf5_path, csv_path, partial_path, raw_dir;
+};
+StudyFiles study_files(const std::string& out_dir, const std::string& study_name);
+
 /// Assembles the final results tree from run outputs (index order).
 io::Group study_results(const Study& study, const std::vector<RunOutput>& outputs,
                     const std::string& started_utc, const std::string& finished_utc,

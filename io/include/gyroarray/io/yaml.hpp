@@ -123,6 +123,9 @@ class YNode {
   long long as_int() const;       ///< whole number within long long
   bool as_bool() const;
   std::string as_string() const;
+  /// A file name: relative to the folder of the file that names it, or (a value set by a
+  /// command-line flag) to the working folder. Fails on an empty name.
+  std::string as_path() const;
   std::vector<double> as_doubles() const;           ///< sequence of numbers
   std::vector<long long> as_ints() const;
   Eigen::Vector3d as_vector3() const;

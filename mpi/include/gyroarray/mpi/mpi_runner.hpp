@@ -122,14 +122,22 @@ struct WorkerOptions {
   /// and rank 0 is told, which stops the whole run (Coordinator::remote_stop_code).
   core::StopToken stop;
   std::function<int()> stop_exit_code;           ///< the code the stop asks for (130, 143)
+  /// Called (from serve_work_units, before it returns) when rank 0 is lost; may end the
+  /// process (Session::abort_all_ranks) so that a unit still running is not waited for.
+  std::function<void(const WorkFailure&)> on_coordinator_lost;
 };
 
 /// Ranks >= 1: starts the heartbeat at once, loads the study on the compute thread
 /// (`load` throws on a bad study: rank 0 reports the message, naming this rank), announces
 /// itself with the study's fingerprint, runs the work units rank 0 sends, and returns
-/// when rank 0 says stop.
-void serve_work_units(const Session& session, const std::function<batch::Study()>& load,
-                      const WorkerOptions& options);
+/// nullopt when rank 0 says stop. While a run executes rank 0 sends a beat at least every
+/// heartbeat_interval_s; when it is silent for longer than WorkerOptions::rank_timeout_s
+/// (stopped, hung or cut off), the unit running is interrupted and the failure returned
+/// (rank 0, lost): the caller should then Session::abort_all_ranks, which ends rank 0 too
+/// (its partial file keeps the run points it had finished).
+std::optional<WorkFailure> serve_work_units(const Session& session,
+                                            const std::function<batch::Study()>& load,
+                                            const WorkerOptions& options);
 
 /// Test hook (documented in docs/mpi.md): when the environment variable
 /// GYROARRAY_TEST_FAIL_UNIT is "<run id>" or "<run id>:<unit>", a work unit of that run

@@ -239,6 +239,7 @@ class MonteCarlo {
   struct Workspace;  // per-thread buffers (defined in the .cpp)
 
  private:
+  class Trial;  // one trial, block by block (the .cpp)
   void run_trial(std::int64_t trial, Workspace& ws, TrialStats& stats, TimeSeries* series,
                  const core::StopToken& stop, RawSink* raw) const;
   TrialStats empty_stats() const;
