@@ -186,9 +186,10 @@ void run_command_mpi(const RunArgs& a) {
     std::string partial;  // written by the compute thread before the first task
     wo.on_coordinator_lost = [&](const mpi::WorkFailure& f) {
       std::fprintf(stderr,
-                   "gyroarray: error: rank %d: %s; the job is aborted; finished runs kept in %s; "
-                   "run the same command again to resume (the rank was stopped, hung or cut off; "
-                   "--rank-timeout sets how long the ranks wait)\n",
+                   "gyroarray: error: rank %d: %s; the job is aborted; the runs finished by rank 0's "
+                   "last checkpoint (--checkpoint-s) are kept in %s; run the same command again to "
+                   "resume (the rank was stopped, hung or cut off; --rank-timeout sets how long the "
+                   "ranks wait)\n",
                    session.rank(), f.describe().c_str(), partial.c_str());
       session.abort_all_ranks(kExitRankLost);
     };

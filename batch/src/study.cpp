@@ -426,7 +426,7 @@ std::string study_csv(const Study& study, const std::vector<RunOutput>& outputs)
 }
 
 StudyFiles study_files(const std::string& out_dir, const std::string& study_name) {
-  const std::string base = (fs::path(out_dir) / study_name).string();
+  const std::string base = (std::filesystem::path(out_dir) / study_name).string();
   return {base + ".h5", base + ".csv", base + ".h5.partial", base + "_raw"};
 }
 

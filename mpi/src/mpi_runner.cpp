@@ -394,6 +394,7 @@ struct Coordinator::State {
   std::vector<int> worker_threads;
   std::vector<Clock::time_point> last_heard;  // the last message from each rank
   std::vector<Clock::time_point> last_sent;   // the last message to each rank
+  Clock::time_point last_watch = Clock::now();  // the last expire_silent_ranks
   ComputeThread local;                        // rank 0's own work thread
 
   State(const Session& s, CoordinatorOptions o)
@@ -448,6 +449,12 @@ struct Coordinator::State {
   // what the run was doing).
   std::vector<WorkFailure> expire_silent_ranks(const std::string& when = {}) {
     std::vector<WorkFailure> lost;
+    // A pause of rank 0 itself (stopped, or starved of CPU) is not the others' silence:
+    // their clocks start again.
+    const Clock::time_point now = Clock::now();
+    if (now - last_watch > to_duration(options.rank_timeout_s / 2))
+      std::fill(last_heard.begin(), last_heard.end(), now);
+    last_watch = now;
     for (int r = 1; r < session.size(); ++r) {
       const auto i = static_cast<std::size_t>(r);
       if (workers[i] == Worker::kGone || workers[i] == Worker::kLost) continue;
@@ -824,7 +831,6 @@ bool Coordinator::shutdown() {
   const int P = s.session.size();
   int remaining = 0;
   for (int r = 1; r < P; ++r) {
-    const auto i = static_cast<std::size_t>(r);
     if (!s.reachable(r)) continue;
     s.send(std::string(), r, kTagStop);
     ++remaining;
@@ -909,11 +915,18 @@ class WorkerLoop {
         handle(*m);
         activity = true;
       }
+      progress_sends();
       if (leaving_ && !compute_.busy() && ready_sent_) {
         compute_.join();
         send(std::string(), kTagBye);
+        finish_sends();
         return std::nullopt;
       }
+      // A pause of this process itself (it was stopped, or starved of CPU) is not rank
+      // 0's silence: the clock of rank 0's silence starts again.
+      const Clock::time_point now = Clock::now();
+      if (now - last_loop_ > to_duration(options_.rank_timeout_s / 2)) last_heard_ = now;
+      last_loop_ = now;
       if (watching_ && !leaving_ && seconds_since(last_heard_) > options_.rank_timeout_s)
         return coordinator_lost();
       if (Clock::now() - last_sent_ >= heartbeat_) send(std::string(), kTagHeartbeat);
@@ -929,9 +942,33 @@ class WorkerLoop {
   }
 
  private:
+  // Non-blocking: a result larger than MPI's eager limit waits for rank 0 to receive it,
+  // and a stopped rank 0 never does; this thread must go on watching it. The buffer
+  // lives in sends_ until the send completes (a deque keeps its elements in place).
   void send(const std::string& bytes, int tag) {
-    send_bytes(bytes, 0, tag);
+    if (bytes.size() > static_cast<std::size_t>(INT_MAX))
+      throw std::runtime_error(fmt::format("MPI message of {} bytes exceeds the 2 GiB limit", bytes.size()));
+    sends_.emplace_back();
+    PendingSend& p = sends_.back();
+    p.bytes = bytes;
+    MPI_Isend(p.bytes.data(), static_cast<int>(p.bytes.size()), MPI_BYTE, 0, tag, MPI_COMM_WORLD, &p.request);
     last_sent_ = Clock::now();  // every message is a heartbeat
+  }
+
+  // Completed sends, oldest first (MPI keeps their order to rank 0 either way).
+  void progress_sends() {
+    while (!sends_.empty()) {
+      int done = 0;
+      MPI_Test(&sends_.front().request, &done, MPI_STATUS_IGNORE);
+      if (!done) return;
+      sends_.pop_front();
+    }
+  }
+
+  // Rank 0 said stop and waits for the goodbye: every send completes.
+  void finish_sends() {
+    for (PendingSend& p : sends_) MPI_Wait(&p.request, MPI_STATUS_IGNORE);
+    sends_.clear();
   }
 
   // Once the study is loaded (or could not be): its fingerprint, for rank 0 to check.
@@ -977,6 +1014,9 @@ class WorkerLoop {
     if (compute_.settle(Clock::now() + std::chrono::seconds(2))) compute_.join();
     if (options_.on_coordinator_lost) options_.on_coordinator_lost(f);
     compute_.join();
+    // Sends rank 0 never received: MPI may read their buffers until the caller aborts the
+    // job, so they are deliberately kept alive.
+    new std::deque<PendingSend>(std::move(sends_));
     return f;
   }
 
@@ -1004,6 +1044,12 @@ class WorkerLoop {
   std::string load_error_;
   Clock::time_point last_sent_ = Clock::now();
   Clock::time_point last_heard_ = Clock::now();  // the last message from rank 0
+  Clock::time_point last_loop_ = Clock::now();   // the last turn of the loop
+  struct PendingSend {
+    std::string bytes;
+    MPI_Request request = MPI_REQUEST_NULL;
+  };
+  std::deque<PendingSend> sends_;
   bool watching_ = false;  // rank 0 is executing a run: its beats are due
   bool ready_sent_ = false, stopped_ = false, leaving_ = false;
   std::optional<std::pair<Task, TaskResult>> finished_;  // the compute thread's last task

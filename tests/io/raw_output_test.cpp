@@ -180,3 +180,33 @@ TEST_CASE("raw output keys: validated in the user's words", "[io][raw_output][sc
   CHECK(parse(base + "raw_output: {trials: [2, 5], format: csv}\n").options.raw_trials ==
         std::vector<std::int64_t>{1, 4});
 }
+
+TEST_CASE("raw output: what the sensors put out, output faults included", "[io][raw_output][faults]") {
+  // Sensor 2 (rows 4-6) freezes at 1 s, sensor 3 (rows 7-9) drops out (reads 0) at 2 s:
+  // the raw outputs show both, from their first faulty epoch on, and nothing before.
+  const io::Simulation s = parse(
+      "array: {platform: icosahedron, faces: 1-4}\n"
+      "rate_hz: 50\nduration_s: 4\ntrials: 2\nseed: 5\n"
+      "noise: {sigma_dps: 0.2}\n"
+      "faults:\n"
+      "  - {kind: stuck, sensor: 2, start_s: 1}\n"
+      "  - {kind: dropout, sensor: 3, start_s: 2}\n"
+      "raw_output: {trials: '1'}\n");
+  TempDir dir("rawfault");
+  const io::Group g = io::read_hdf5(write_raw(s, dir.file("f.h5"), io::RawFormat::kHdf5, 1)[0]);
+  const io::Dataset& m = g.groups.at("trial_000001").datasets.at("measured_dps");
+  const std::size_t rows = 12, total = 200;
+  REQUIRE(m.shape == std::vector<std::uint64_t>{total, rows});
+  auto at = [&](std::size_t e, std::size_t r) { return m.data[e * rows + r]; };
+  std::size_t moved_before_stuck = 0, moved_after_stuck = 0, nonzero_before_dropout = 0, nonzero_after = 0;
+  for (std::size_t e = 1; e < total; ++e)
+    for (std::size_t r = 3; r < 6; ++r)  // frozen at its value of epoch 50 (t = 1 s)
+      (e <= 50 ? moved_before_stuck : moved_after_stuck) += at(e, r) != at(e - 1, r);
+  for (std::size_t e = 0; e < total; ++e)
+    for (std::size_t r = 6; r < 9; ++r) (e < 100 ? nonzero_before_dropout : nonzero_after) += at(e, r) != 0.0;
+  // sigma 0.2 against a 0.0697 step: consecutive samples differ most of the time.
+  CHECK(moved_before_stuck > 60);
+  CHECK(moved_after_stuck == 0);
+  CHECK(nonzero_before_dropout > 150);
+  CHECK(nonzero_after == 0);
+}

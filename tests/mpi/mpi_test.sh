@@ -224,7 +224,7 @@ YAML
     #    rank timeout and ends the job (MPI_Abort, exit code 3), naming rank 0; the
     #    stopped rank 0 is not left behind, and its partial file resumes bit for bit.
     rm -f "$dir/$name.h5" "$dir/$name.csv"
-    start_job "$dir.err0" --rank-timeout "$timeout_s"
+    start_job "$dir.err0" --rank-timeout "$timeout_s" --checkpoint-s 0.1
     wait_first_point "$dir.err0"
     coordinator=$(rank_pid 0)
     kill -STOP "$coordinator"
@@ -248,7 +248,8 @@ YAML
       || fail "the error must name rank 0 and how long it was silent"
     [ -f "$dir/$name.h5.partial" ] || fail "the partial file must exist"
     [ ! -f "$dir/$name.h5" ] || fail "no final results after an interrupted run"
-    grep -q "finished runs kept in $dir/$name.h5.partial" "$dir.err0" || fail "the message must point to the partial file"
+    grep -q "last checkpoint (--checkpoint-s) are kept in $dir/$name.h5.partial" "$dir.err0" \
+      || fail "the message must point to the partial file"
     resume_and_compare
     ;;
   signal)
