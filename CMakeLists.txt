@@ -40,11 +40,15 @@ if(GYROARRAY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "GYROARRAY_FUZZ needs clang (libFuzzer): CC=clang-14 CXX=clang++-14 cmake ...")
   endif()
-  # Every library is instrumented for coverage and checked by ASan + UBSan; the fuzz
+  # Everything is checked by ASan + UBSan. The modules the fuzz targets explore (the
+  # parsers, readers and loaders: GYROARRAY_FUZZ_COVERAGE_MODULES, and the command line)
+  # also get libFuzzer's coverage hooks; the numerical modules do not (their hooks would
+  # double the sanitizer test run of the same build, and no input steers them). The fuzz
   # targets link libFuzzer (fuzz/CMakeLists.txt).
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  set(GYROARRAY_FUZZ_COVERAGE_MODULES core io recorded batch)
 endif()
 
 add_subdirectory(core)

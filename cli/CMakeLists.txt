@@ -14,6 +14,9 @@ endif()
 # The interpreter for the plotting scripts (--plot): the one found here, or
 # $GYROARRAY_PYTHON at run time.
 target_compile_definitions(gyroarray_cli_commands PRIVATE GYROARRAY_PYTHON="${Python3_EXECUTABLE}")
+if(GYROARRAY_FUZZ)  # explored by fuzz/fuzz_cli.cpp
+  target_compile_options(gyroarray_cli_commands PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 
 add_executable(gyroarray main.cpp)
 target_link_libraries(gyroarray PRIVATE gyroarray_cli_commands gyroarray_warnings gyroarray_sanitize)

@@ -24,5 +24,8 @@ function(gyroarray_module name)
   target_link_libraries(${target}
     PUBLIC ${M_PUBLIC_DEPS} $<BUILD_INTERFACE:gyroarray_sanitize>
     PRIVATE ${M_PRIVATE_DEPS} $<BUILD_INTERFACE:gyroarray_warnings>)
+  if(GYROARRAY_FUZZ AND name IN_LIST GYROARRAY_FUZZ_COVERAGE_MODULES)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
   set(GYROARRAY_MODULES ${GYROARRAY_MODULES} ${name} CACHE INTERNAL "")
 endfunction()

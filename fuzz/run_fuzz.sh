@@ -3,12 +3,11 @@
 # once each (regression), then libFuzzer for a fixed time budget per target. Prints, per
 # target, the executions, the coverage reached (libFuzzer's cov: and ft:), the corpus
 # size and the crashes found; exits 1 on any crash, timeout or sanitizer report.
-#   usage: fuzz/run_fuzz.sh [BUILD_DIR (default build/fuzz)] [SECONDS_PER_TARGET (default 25)]
-# Build first: CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DGYROARRAY_FUZZ=ON \
-#   -DGYROARRAY_BUILD_TESTS=OFF -DGYROARRAY_BUILD_CLI=OFF && cmake --build build/fuzz \
-#   --target fuzz_targets
+#   usage: fuzz/run_fuzz.sh [BUILD_DIR (default build/asan)] [SECONDS_PER_TARGET (default 25)]
+# Build first: bash scripts/setup.sh asan (or, configured: cmake --build build/asan
+#   --target fuzz_targets).
 set -u
-BUILD=${1:-build/fuzz}
+BUILD=${1:-build/asan}
 SECS=${2:-25}
 HERE=$(cd "$(dirname "$0")" && pwd)
 SEEDS=$BUILD/fuzz_seeds
@@ -21,7 +20,7 @@ mkdir -p "$WORK" "$ART"
 # gyroarray's own allocations are bounded before they are made (file size, memory).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-allocator_may_return_null=1}
 # libhdf5's own leaks on damaged files (its error paths) are suppressed; ours are not.
-export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$HERE/lsan_suppressions.txt}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$HERE/../tests/lsan_suppressions.txt}
 status=0
 summary=""
 # kind (seed and regression folder) : target

@@ -114,6 +114,7 @@ run_tests() {
   echo "== ASan+UBSan build: fast tests =="
   build_asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions=$ROOT/tests/lsan_suppressions.txt \
     ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
   echo "== libFuzzer: readers, study loader, command line (fuzz/README.md) =="
   fuzz 15 built

@@ -85,6 +85,24 @@ SensorArray SensorArray::with_white_sigma(double sigma_dps) const {
   return out;
 }
 
+SensorArray SensorArray::with_white_sigmas(const Eigen::VectorXd& sigma_dps) const {
+  if (sigma_dps.size() != rows())
+    throw InvalidInput("white noise: expected " + std::to_string(rows()) + " sigmas (one per row), got " +
+                       std::to_string(sigma_dps.size()));
+  for (Eigen::Index r = 0; r < sigma_dps.size(); ++r)
+    if (!(sigma_dps(r) > 0.0) || !std::isfinite(sigma_dps(r)))
+      throw InvalidInput("white noise: expected sigma > 0 deg/s");
+  SensorArray out = *this;
+  const Eigen::VectorXd s = R_.diagonal().cwiseSqrt();
+  // R' = S C S with C the correlation matrix of R and S = diag(sigma): every correlation
+  // is kept.
+  const Eigen::VectorXd scale = sigma_dps.cwiseQuotient(s);
+  out.R_ = scale.asDiagonal() * R_ * scale.asDiagonal();
+  out.R_.diagonal() = sigma_dps.cwiseProduct(sigma_dps);
+  out.sync_sensor_sigmas();
+  return out;
+}
+
 void SensorArray::set_correlation(int row_a, int row_b, double rho) {
   if (row_a < 0 || row_b < 0 || row_a >= rows() || row_b >= rows() || row_a == row_b) {
     throw InvalidInput("correlation: rows must be two different rows in 1.." +

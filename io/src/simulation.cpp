@@ -11,6 +11,7 @@
 
 #include <gyroarray/core/units.hpp>
 #include <gyroarray/geometry/platform.hpp>
+#include <gyroarray/io/recorded_files.hpp>
 #include <gyroarray/io/study_array.hpp>
 #include <gyroarray/io/text_columns.hpp>
 #include <gyroarray/sim/detection.hpp>
@@ -68,6 +69,11 @@ std::vector<SchemaKey> make_schema() {
        "white noise of every axis per sample; replaces the array's, keeping its correlations", {}},
       {"noise.arw_deg_rt_h", VK::kNumber, "deg/sqrt(h)", "", "--arw",
        "the same as angle random walk: sigma = ARW / 60 * sqrt(rate_hz)", {}},
+      {"noise.kalibr_file", VK::kPath, "", "", "--kalibr-noise",
+       "Kalibr / ROS imu.yaml of one characterised gyro (its gyroscope_noise_density and "
+       "gyroscope_random_walk, per axis when it has gyroarray's per-axis keys): every sensor of the "
+       "array gets that noise, white sigma = density * sqrt(rate_hz) and bias walk = random walk "
+       "(docs/recorded.md); instead of noise.sigma_dps / arw_deg_rt_h / bias_walk_dps_rt_s", {}},
       {"noise.bias_dps", VK::kNumber, "deg/s", "0", "--bias", "fixed turn-on bias of every axis", {}},
       {"noise.bias_sigma_dps", VK::kNumber, "deg/s", "0", "--bias-sigma",
        "spread of the turn-on bias, drawn once per trial and axis", {}},
@@ -207,6 +213,51 @@ sim::AxisErrors parse_noise_terms(const YNode& n) {
   e.scale_factor_sigma = n.non_negative("scale_factor_sigma", 0.0);
   e.misalignment_sigma_deg = n.non_negative("misalignment_sigma_deg", 0.0);
   return e;
+}
+
+// noise.kalibr_file: one characterised gyro's noise (a Kalibr imu.yaml) on every sensor of
+// the array. Axis a of a triad takes the file's axis a; a single-axis sensor the largest
+// of the file's axes (Kalibr's own one value per IMU). White sigma per sample =
+// N * sqrt(rate_hz), bias walk K per row (sim::SimOptions::axis_errors).
+void apply_kalibr_noise(const YNode& noise, sim::SimOptions& o, geometry::SensorArray& array) {
+  const YNode f = noise["kalibr_file"];
+  for (const char* k : {"sigma_dps", "arw_deg_rt_h", "bias_walk_dps_rt_s"})
+    if (noise.has(k))
+      noise[k].fail(std::string("give noise.kalibr_file or noise.") + k +
+                    ", not both (the file gives the white noise and the bias walk)");
+  const KalibrNoise kn = [&] {
+    try {
+      return read_kalibr_imu_yaml(f.as_path());
+    } catch (const InvalidInput& e) {
+      f.fail(std::string("Kalibr noise file: ") + e.what());
+    }
+  }();
+  if (kn.axes.empty()) f.fail("the file gives no gyroscope noise");
+  AxisNoise largest;
+  for (const AxisNoise& a : kn.axes) {
+    largest.N_deg_rt_s = std::max(largest.N_deg_rt_s, a.N_deg_rt_s);
+    largest.K_dps_rt_s = std::max(largest.K_dps_rt_s, a.K_dps_rt_s);
+  }
+  if (!(largest.N_deg_rt_s > 0.0)) f.fail("gyroscope_noise_density must be > 0");
+  const int rows = array.rows();
+  Eigen::VectorXd sigma(rows);
+  o.axis_errors.assign(static_cast<std::size_t>(rows), o.errors);
+  const auto index = array.row_index();
+  for (int r = 0; r < rows; ++r) {
+    const auto [sensor, axis] = index[static_cast<std::size_t>(r)];
+    const bool triad = array.sensors()[static_cast<std::size_t>(sensor)].axis_count() == 3;
+    const AxisNoise& a = triad && static_cast<std::size_t>(axis) < kn.axes.size()
+                             ? kn.axes[static_cast<std::size_t>(axis)]
+                             : largest;
+    if (!(a.N_deg_rt_s > 0.0)) f.fail("gyroscope_noise_density of axis " + a.axis + " must be > 0");
+    sigma(r) = a.N_deg_rt_s * std::sqrt(o.rate_hz);
+    o.axis_errors[static_cast<std::size_t>(r)].bias_walk_dps_rt_s = a.K_dps_rt_s;
+  }
+  try {
+    array = array.with_white_sigmas(sigma);
+  } catch (const InvalidInput& e) {
+    f.fail(e.what());
+  }
 }
 
 sim::Motion parse_motion(const YNode& n, double rate_hz) {
@@ -535,9 +586,9 @@ Simulation parse_simulation(const YNode& node, SimulationSource source, const YN
 
   const YNode noise = node["noise"];
   if (noise.present() && !noise.is_map()) noise.fail("expected a map of noise terms");
-  noise.expect_keys({"sigma_dps", "arw_deg_rt_h", "bias_dps", "bias_sigma_dps", "bias_walk_dps_rt_s",
-                     "gm_sigma_dps", "gm_tau_s", "scale_factor_sigma", "misalignment_sigma_deg",
-                     "common_mode_rho"});
+  noise.expect_keys({"sigma_dps", "arw_deg_rt_h", "kalibr_file", "bias_dps", "bias_sigma_dps",
+                     "bias_walk_dps_rt_s", "gm_sigma_dps", "gm_tau_s", "scale_factor_sigma",
+                     "misalignment_sigma_deg", "common_mode_rho"});
   o.errors = parse_noise_terms(noise);
   o.common_mode_rho = noise.in_range("common_mode_rho", 0.0, 0.0, 0.999999);
 
@@ -582,6 +633,7 @@ Simulation parse_simulation(const YNode& node, SimulationSource source, const YN
   out.label = sa.label;
   if (noise.has("sigma_dps") && noise.has("arw_deg_rt_h"))
     noise["arw_deg_rt_h"].fail("give noise.sigma_dps or noise.arw_deg_rt_h, not both");
+  if (noise.has("kalibr_file")) apply_kalibr_noise(noise, o, out.array);
   if (noise.has("sigma_dps") || noise.has("arw_deg_rt_h")) {
     const double sigma = noise.has("sigma_dps")
                              ? noise.positive("sigma_dps", 0.0)
@@ -620,14 +672,14 @@ void mark_tree(const YNode& parent, const std::string& key, const std::string& w
 
 void mark_metrics_only(const YNode& node) {
   const std::string why = "simulate is false: only the geometry metrics are computed (simulate: true runs the simulation)";
-  const bool arw = node["noise"].has("arw_deg_rt_h");
+  const bool arw = node["noise"].has("arw_deg_rt_h") || node["noise"].has("kalibr_file");
   for (const std::string& key : node.keys()) {
     if (key == "kind" || key == "name" || key == "sweep" || key == "simulate" || key == "array") continue;
     if (key == "rate_hz" && arw) continue;
     if (key == "noise" || key == "fdi") {
       const YNode sub = node[key];
       for (const std::string& k : sub.keys()) {
-        if (key == "noise" && (k == "sigma_dps" || k == "arw_deg_rt_h")) continue;
+        if (key == "noise" && (k == "sigma_dps" || k == "arw_deg_rt_h" || k == "kalibr_file")) continue;
         if (key == "fdi" && (k == "false_alarm_probability" || k == "missed_detection_probability" || k == "window_samples"))
           continue;
         mark_tree(sub, k, why);

@@ -125,7 +125,11 @@ SteadyState analyze_steady_state(const ArrayModel& model, const SteadyStateOptio
   ss.error_cov_prior = se.prior;
   ss.rate_error_cov_dps2 = se.rate_cov;
   ss.sigma_rate_dps = se.rate_cov.diagonal().cwiseMax(0.0).cwiseSqrt();
-  ss.cross_common_mode_dps2 = 2.0 * (cl.E * se.cross * cl.G_cm.transpose()).diagonal();
+  // Without states in the cross term (an inner dimension 0) the product is zero; Eigen's
+  // lazy product would otherwise index into an empty matrix (UBSan: offset to null).
+  ss.cross_common_mode_dps2 = se.cross.size() == 0 || cl.E.cols() == 0 || cl.G_cm.cols() == 0
+                                  ? Eigen::VectorXd::Zero(cl.E.rows())
+                                  : Eigen::VectorXd(2.0 * (cl.E * se.cross * cl.G_cm.transpose()).diagonal());
   const Eigen::MatrixXd drift = cl.G_cm * cl.L * Qt * cl.L.transpose() * cl.G_cm.transpose() / dt;
   ss.common_mode_drift_dps2_per_s = drift.diagonal();
   ss.common_mode_k_dps_per_rt_s = drift.diagonal().cwiseMax(0.0).cwiseSqrt();

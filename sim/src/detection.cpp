@@ -297,9 +297,29 @@ DetectionTrialStats DetectionSetup::empty_stats() const {
 // ------------------------------------------------------------------------ summary
 
 DetectionSummary DetectionSetup::summarize(const DetectionTrialStats& st) const {
+  DetectionSummary s = summarize_design(st);
+  summarize_false_alarms(st, s);
+  std::vector<double> roc_pd(roc_thresholds_.size(), kNaN);
+  if (s.has_fault) {
+    summarize_fault(s);
+    summarize_closed_forms(s, roc_pd);
+    summarize_detection(st, s);
+  }
+  summarize_roc(st, roc_pd, s);
+  if (!independent_ && options_.detector.test != fdi::DetectionTest::kCusum)
+    s.notes.push_back("the processed samples are not independent (bias handling, bias walk, Gauss-Markov or a "
+                      "turn-on bias left in): rates have between-trial intervals and no operating-characteristic "
+                      "points are counted");
+  return s;
+}
+
+// The detector's design and the noise model it assumes; the array's precision and
+// minimum detectable faults.
+DetectionSummary DetectionSetup::summarize_design(const DetectionTrialStats& st) const {
   const fdi::DetectorOptions& o = options_.detector;
   const int r = space_.parity_dof();
   const int n = space_.rows();
+  const bool chi2 = o.test != fdi::DetectionTest::kCusum;
   DetectionSummary s;
   s.test = to_string(o.test);
   s.parity_dof = r;
@@ -317,8 +337,28 @@ DetectionSummary DetectionSetup::summarize(const DetectionTrialStats& st) const 
             core::format_g(context_.processing_factor) + ", q^2/12 = " +
             core::format_g(context_.quantization_variance) +
             " (deg/s)^2; exact for bias handling none or known without quantization or saturation";
+  s.predicted_sigma_dps = space_.covariance_dps2().diagonal().array().sqrt();
+  s.predicted_trace_dps2 = space_.covariance_dps2().trace();
+  s.mdf_dps.resize(n);
+  for (int i = 0; i < n; ++i)
+    s.mdf_dps(i) = chi2 ? fdi::minimum_detectable_fault_dps(space_.signature_norms()(i), r, o.false_alarm_probability,
+                                                            options_.missed_detection_probability, window_)
+                        : kNaN;
+  if (!chi2)
+    s.notes.push_back("the CUSUM has no per-sample closed form; its design is the mean run length to a false "
+                      "alarm (at least the target, by the union bound over its sums)");
+  s.has_fault = faults_ && onset_ != FaultInjector::kNever;
+  s.fault_size_sigma = s.noncentrality = kNaN;
+  s.detection.closed_form = s.missed_detection.closed_form = kNaN;
+  s.delay_closed_form_s = kNaN;
+  s.predicted_reconfigured_sigma_dps = Eigen::VectorXd::Constant(space_.axes(), kNaN);
+  return s;
+}
 
-  // False alarms.
+// False alarms before any fault: the rate per decision and the mean run length to the
+// first one (exact chi-square intervals for a Poisson count of first alarms).
+void DetectionSetup::summarize_false_alarms(const DetectionTrialStats& st, DetectionSummary& s) const {
+  const fdi::DetectorOptions& o = options_.detector;
   const bool chi2 = o.test != fdi::DetectionTest::kCusum;
   s.false_alarm.all_decisions_rate =
       st.clean_decisions ? static_cast<double>(st.clean_alarms) / static_cast<double>(st.clean_decisions) : kNaN;
@@ -329,164 +369,166 @@ DetectionSummary DetectionSetup::summarize(const DetectionTrialStats& st) const 
   } else {
     s.false_alarm.simulated = between_trials(st.trial_clean_decisions, st.trial_clean_alarms);
   }
-  {
-    long double total = 0;
-    std::uint64_t events = 0;
-    for (std::size_t t = 0; t < st.first_false_alarm.size(); ++t) {
-      if (st.first_false_alarm[t] >= 0) {
-        total += static_cast<long double>(st.first_false_alarm[t] + 1);
-        ++events;
-      } else {
-        total += static_cast<long double>(st.trial_clean_decisions[t]);
-      }
+  long double total = 0;
+  std::uint64_t events = 0;
+  for (std::size_t t = 0; t < st.first_false_alarm.size(); ++t) {
+    if (st.first_false_alarm[t] >= 0) {
+      total += static_cast<long double>(st.first_false_alarm[t] + 1);
+      ++events;
+    } else {
+      total += static_cast<long double>(st.trial_clean_decisions[t]);
     }
-    const double T = static_cast<double>(total);
-    const double ev = static_cast<double>(events);
-    s.arl0_samples = events ? T / ev : kNaN;
-    s.arl0_low = T > 0 ? 2.0 * T / core::chi2_quantile(0.975, 2.0 * ev + 2.0) : kNaN;
-    s.arl0_high = events ? 2.0 * T / core::chi2_quantile(0.025, 2.0 * ev) : kInf;
   }
+  const double T = static_cast<double>(total);
+  const double ev = static_cast<double>(events);
+  s.arl0_samples = events ? T / ev : kNaN;
+  s.arl0_low = T > 0 ? 2.0 * T / core::chi2_quantile(0.975, 2.0 * ev + 2.0) : kNaN;
+  s.arl0_high = events ? 2.0 * T / core::chi2_quantile(0.025, 2.0 * ev) : kInf;
+}
 
-  // Faults.
-  const FaultInjector* fi = faults_.get();
-  s.predicted_sigma_dps = space_.covariance_dps2().diagonal().array().sqrt();
-  s.predicted_trace_dps2 = space_.covariance_dps2().trace();
-  s.mdf_dps.resize(n);
-  for (int i = 0; i < n; ++i)
-    s.mdf_dps(i) = chi2 ? fdi::minimum_detectable_fault_dps(space_.signature_norms()(i), r, o.false_alarm_probability,
-                                                            options_.missed_detection_probability, window_)
-                        : kNaN;
-  if (o.test == fdi::DetectionTest::kCusum)
-    s.notes.push_back("the CUSUM has no per-sample closed form; its design is the mean run length to a false "
-                      "alarm (at least the target, by the union bound over its sums)");
-  s.has_fault = fi && onset_ != FaultInjector::kNever;
-  s.fault_size_sigma = s.noncentrality = kNaN;
-  s.detection.closed_form = s.missed_detection.closed_form = kNaN;
-  s.delay_closed_form_s = kNaN;
-  s.predicted_reconfigured_sigma_dps = Eigen::VectorXd::Constant(space_.axes(), kNaN);
-  std::vector<double> roc_pd(roc_thresholds_.size(), kNaN);
-  if (s.has_fault) {
-    // The first fault: earliest onset, then list order.
-    const std::vector<FaultSpec>& specs = context_.faults;
-    std::size_t first = 0;
-    for (std::size_t f = 1; f < specs.size(); ++f)
-      if (specs[f].start_s < specs[first].start_s) first = f;
-    const FaultSpec& f0 = specs[first];
-    s.fault_description = fault_words(f0, context_.row_index);
-    if (specs.size() > 1) s.fault_description += " (and " + std::to_string(specs.size() - 1) + " more)";
-    s.fault_sensor = f0.sensor;
-    if (f0.kind == FaultKind::kStep || f0.kind == FaultKind::kNoise || f0.kind == FaultKind::kSpikes) {
-      for (const RowFault& rf : fi->row_faults())
-        if (rf.fault == static_cast<int>(first)) {
-          s.fault_size_sigma = f0.magnitude / std::sqrt(context_.R_white_dps2(rf.row, rf.row));
-          break;
-        }
-    }
-    const fdi::ReducedArray& red = reduced_[static_cast<std::size_t>(f0.sensor)];
-    if (red.observable) s.predicted_reconfigured_sigma_dps = red.covariance_dps2.diagonal().array().sqrt();
-    else s.predicted_reconfigured_sigma_dps.setConstant(kInf);
-    s.predicted_reconfigured_trace_dps2 = red.observable ? red.covariance_dps2.trace() : kInf;
-    if (sensor_ambiguous_[static_cast<std::size_t>(f0.sensor)]) {
-      s.isolation_possible = false;
-      // In words: the sensor whose signature subspace shares a direction with this one's.
-      const int g = f0.sensor;
-      int partner = -1;
-      double best = 0.0;
-      for (int h = 0; h < space_.sensors(); ++h) {
-        if (h == g) continue;
-        const Eigen::MatrixXd M = space_.sensor_signature_basis(g).transpose() * space_.sensor_signature_basis(h);
-        const double c = M.size() ? Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues()(0) : 0.0;
-        if (c > best) best = c, partner = h;
+// The first fault (earliest onset, then list order): what it is, its size in sigma, the
+// precision once its sensor is removed, and why it cannot be isolated where it cannot.
+void DetectionSetup::summarize_fault(DetectionSummary& s) const {
+  const std::vector<FaultSpec>& specs = context_.faults;
+  std::size_t first = 0;
+  for (std::size_t f = 1; f < specs.size(); ++f)
+    if (specs[f].start_s < specs[first].start_s) first = f;
+  const FaultSpec& f0 = specs[first];
+  s.fault_description = fault_words(f0, context_.row_index);
+  if (specs.size() > 1) s.fault_description += " (and " + std::to_string(specs.size() - 1) + " more)";
+  s.fault_sensor = f0.sensor;
+  if (f0.kind == FaultKind::kStep || f0.kind == FaultKind::kNoise || f0.kind == FaultKind::kSpikes) {
+    for (const RowFault& rf : faults_->row_faults())
+      if (rf.fault == static_cast<int>(first)) {
+        s.fault_size_sigma = f0.magnitude / std::sqrt(context_.R_white_dps2(rf.row, rf.row));
+        break;
       }
-      s.isolation_impossible_reason =
-          !space_.sensor_detectable(g)
-              ? "a fault of sensor " + std::to_string(g + 1) + " does not show in the parity space"
-              : "the fault signature of sensor " + std::to_string(g + 1) + " in the parity space is parallel to sensor " +
-                    std::to_string(partner + 1) + "'s (|cos| = " + core::format_g(best) +
-                    "): no test can tell the two apart";
-    }
-    // Closed form when every fault acting in the first regime is a step: the parity mean
-    // moves by S f, lambda = W ||S f||^2.
-    bool steps_only = true;
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(n);
-    for (const RowFault& rf : fi->row_faults()) {
-      if (!(rf.begin <= onset_ && rf.end > onset_)) continue;
-      if (rf.kind != FaultKind::kStep) steps_only = false;
-      else f(rf.row) += rf.magnitude;
-    }
-    if (steps_only && chi2) {
-      const double lambda = static_cast<double>(window_) * (space_.signatures() * f).squaredNorm();
-      s.noncentrality = lambda;
-      s.detection.closed_form = fdi::detection_probability(s.threshold, window_ * r, lambda);
-      s.missed_detection.closed_form = 1.0 - s.detection.closed_form;
-      for (std::size_t j = 0; j < roc_thresholds_.size(); ++j)
-        roc_pd[j] = fdi::detection_probability(roc_thresholds_[j], window_ * r, lambda);
-      if (o.test == fdi::DetectionTest::kPerSample && s.detection.closed_form > 0.0)
-        s.delay_closed_form_s = (1.0 - s.detection.closed_form) / s.detection.closed_form / context_.rate_hz;
-    }
-    s.detection.all_decisions_rate =
-        st.fault_decisions ? static_cast<double>(st.fault_alarms) / static_cast<double>(st.fault_decisions) : kNaN;
-    s.detection.simulated = independent_ ? clopper_pearson(st.fault_independent_alarms, st.fault_independent)
-                                         : between_trials(st.trial_fault_decisions, st.trial_fault_alarms);
-    if (independent_ && window_ > 1) s.detection.simulated.method += " (non-overlapping windows)";
-    s.missed_detection.simulated = complement(s.detection.simulated);
-    s.missed_detection.all_decisions_rate = 1.0 - s.detection.all_decisions_rate;
-
-    // Delays, isolation.
-    std::vector<double> delays;
-    std::uint64_t onset_trials = 0, correct = 0;
-    s.isolated_count.assign(static_cast<std::size_t>(space_.sensors()), 0);
-    for (std::size_t t = 0; t < st.delay_samples.size(); ++t) {
-      if (st.delay_samples[t] == -2) continue;
-      ++onset_trials;
-      if (st.delay_samples[t] < 0) continue;
-      delays.push_back(static_cast<double>(st.delay_samples[t]) / context_.rate_hz);
-      correct += st.isolation_correct[t];
-      s.ambiguous_isolations += st.isolation_ambiguous[t];
-      if (st.isolated_sensor[t] >= 0) ++s.isolated_count[static_cast<std::size_t>(st.isolated_sensor[t])];
-    }
-    s.detected_trials = clopper_pearson(delays.size(), onset_trials);
-    s.detected_trials.method = "Clopper-Pearson over independent trials";
-    s.correct_isolation = clopper_pearson(correct, delays.size());
-    s.correct_isolation.method = "Clopper-Pearson over independent trials (detected ones)";
-    s.delay_mean_s = s.delay_mean_low_s = s.delay_mean_high_s = s.delay_std_s = s.delay_median_s = kNaN;
-    if (!delays.empty()) {
-      long double sum = 0;
-      for (double v : delays) sum += v;
-      const double mean = static_cast<double>(sum / static_cast<long double>(delays.size()));
-      long double ss = 0;
-      for (double v : delays) ss += (v - mean) * (v - mean);
-      s.delay_mean_s = mean;
-      if (delays.size() >= 2) {
-        s.delay_std_s = std::sqrt(static_cast<double>(ss / static_cast<long double>(delays.size() - 1)));
-        const double tq = core::student_t_quantile(0.975, static_cast<double>(delays.size() - 1));
-        const double se = s.delay_std_s / std::sqrt(static_cast<double>(delays.size()));
-        s.delay_mean_low_s = mean - tq * se;
-        s.delay_mean_high_s = mean + tq * se;
-      }
-      std::vector<double> sorted = delays;
-      std::sort(sorted.begin(), sorted.end());
-      const std::size_t m = sorted.size();
-      s.delay_median_s = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
-    }
-    std::uint64_t before = 0, with = 0;
-    for (std::size_t t = 0; t < st.delay_samples.size(); ++t) {
-      if (st.delay_samples[t] == -2) continue;
-      ++with;
-      before += st.false_alarm_before_onset[t];
-    }
-    s.trials_with_false_alarm_before_onset = clopper_pearson(before, with);
-    s.trials_with_false_alarm_before_onset.method = "Clopper-Pearson over independent trials";
-    s.fused.push_back(fused_set("full array from the onset on (no reconfiguration)", st.fused_fault));
-    s.fused.push_back(fused_set("full array from the onset to the alarm", st.fused_delay));
-    s.fused.push_back(fused_set("full array from the alarm on", st.fused_after_full));
-    s.fused.push_back(fused_set("reconfigured (isolated sensor removed) from the alarm on", st.fused_reconfigured));
-    s.fused.push_back(fused_set("reconfigured, correctly isolated trials only", st.fused_reconfigured_correct));
-    const FusedErrorSet& rc = s.fused.back();
-    s.simulated_reconfigured_trace_dps2 = rc.rms_dps.size() && rc.axes.size() && rc.axes[0].count > 0
-                                              ? rc.rms_dps.squaredNorm()
-                                              : kNaN;
   }
+  const fdi::ReducedArray& red = reduced_[static_cast<std::size_t>(f0.sensor)];
+  if (red.observable) s.predicted_reconfigured_sigma_dps = red.covariance_dps2.diagonal().array().sqrt();
+  else s.predicted_reconfigured_sigma_dps.setConstant(kInf);
+  s.predicted_reconfigured_trace_dps2 = red.observable ? red.covariance_dps2.trace() : kInf;
+  if (sensor_ambiguous_[static_cast<std::size_t>(f0.sensor)]) {
+    s.isolation_possible = false;
+    s.isolation_impossible_reason = why_not_isolable(f0.sensor);
+  }
+}
+
+// In words: the sensor whose signature subspace shares a direction with sensor g's.
+std::string DetectionSetup::why_not_isolable(int g) const {
+  if (!space_.sensor_detectable(g))
+    return "a fault of sensor " + std::to_string(g + 1) + " does not show in the parity space";
+  int partner = -1;
+  double best = 0.0;
+  for (int h = 0; h < space_.sensors(); ++h) {
+    if (h == g) continue;
+    const Eigen::MatrixXd M = space_.sensor_signature_basis(g).transpose() * space_.sensor_signature_basis(h);
+    const double c = M.size() ? Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues()(0) : 0.0;
+    if (c > best) best = c, partner = h;
+  }
+  return "the fault signature of sensor " + std::to_string(g + 1) + " in the parity space is parallel to sensor " +
+         std::to_string(partner + 1) + "'s (|cos| = " + core::format_g(best) + "): no test can tell the two apart";
+}
+
+// Closed forms when every fault acting in the first regime is a step: the parity mean
+// moves by S f, lambda = W ||S f||^2 (non-central chi-square detection probability, its
+// operating characteristic at the ROC thresholds, and the per-sample test's mean delay).
+void DetectionSetup::summarize_closed_forms(DetectionSummary& s, std::vector<double>& roc_pd) const {
+  const fdi::DetectorOptions& o = options_.detector;
+  if (o.test == fdi::DetectionTest::kCusum) return;
+  const int n = space_.rows();
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(n);
+  for (const RowFault& rf : faults_->row_faults()) {
+    if (!(rf.begin <= onset_ && rf.end > onset_)) continue;
+    if (rf.kind != FaultKind::kStep) return;
+    f(rf.row) += rf.magnitude;
+  }
+  const int dof = window_ * space_.parity_dof();
+  const double lambda = static_cast<double>(window_) * (space_.signatures() * f).squaredNorm();
+  s.noncentrality = lambda;
+  s.detection.closed_form = fdi::detection_probability(s.threshold, dof, lambda);
+  s.missed_detection.closed_form = 1.0 - s.detection.closed_form;
+  for (std::size_t j = 0; j < roc_thresholds_.size(); ++j)
+    roc_pd[j] = fdi::detection_probability(roc_thresholds_[j], dof, lambda);
+  if (o.test == fdi::DetectionTest::kPerSample && s.detection.closed_form > 0.0)
+    s.delay_closed_form_s = (1.0 - s.detection.closed_form) / s.detection.closed_form / context_.rate_hz;
+}
+
+// After the onset: detection rates, detected trials, delays, isolation, false alarms
+// before the onset, and the fused error with and without reconfiguration.
+void DetectionSetup::summarize_detection(const DetectionTrialStats& st, DetectionSummary& s) const {
+  s.detection.all_decisions_rate =
+      st.fault_decisions ? static_cast<double>(st.fault_alarms) / static_cast<double>(st.fault_decisions) : kNaN;
+  s.detection.simulated = independent_ ? clopper_pearson(st.fault_independent_alarms, st.fault_independent)
+                                       : between_trials(st.trial_fault_decisions, st.trial_fault_alarms);
+  if (independent_ && window_ > 1) s.detection.simulated.method += " (non-overlapping windows)";
+  s.missed_detection.simulated = complement(s.detection.simulated);
+  s.missed_detection.all_decisions_rate = 1.0 - s.detection.all_decisions_rate;
+
+  std::vector<double> delays;
+  std::uint64_t onset_trials = 0, correct = 0;
+  s.isolated_count.assign(static_cast<std::size_t>(space_.sensors()), 0);
+  for (std::size_t t = 0; t < st.delay_samples.size(); ++t) {
+    if (st.delay_samples[t] == -2) continue;
+    ++onset_trials;
+    if (st.delay_samples[t] < 0) continue;
+    delays.push_back(static_cast<double>(st.delay_samples[t]) / context_.rate_hz);
+    correct += st.isolation_correct[t];
+    s.ambiguous_isolations += st.isolation_ambiguous[t];
+    if (st.isolated_sensor[t] >= 0) ++s.isolated_count[static_cast<std::size_t>(st.isolated_sensor[t])];
+  }
+  s.detected_trials = clopper_pearson(delays.size(), onset_trials);
+  s.detected_trials.method = "Clopper-Pearson over independent trials";
+  s.correct_isolation = clopper_pearson(correct, delays.size());
+  s.correct_isolation.method = "Clopper-Pearson over independent trials (detected ones)";
+  summarize_delays(delays, s);
+  std::uint64_t before = 0, with = 0;
+  for (std::size_t t = 0; t < st.delay_samples.size(); ++t) {
+    if (st.delay_samples[t] == -2) continue;
+    ++with;
+    before += st.false_alarm_before_onset[t];
+  }
+  s.trials_with_false_alarm_before_onset = clopper_pearson(before, with);
+  s.trials_with_false_alarm_before_onset.method = "Clopper-Pearson over independent trials";
+  s.fused.push_back(fused_set("full array from the onset on (no reconfiguration)", st.fused_fault));
+  s.fused.push_back(fused_set("full array from the onset to the alarm", st.fused_delay));
+  s.fused.push_back(fused_set("full array from the alarm on", st.fused_after_full));
+  s.fused.push_back(fused_set("reconfigured (isolated sensor removed) from the alarm on", st.fused_reconfigured));
+  s.fused.push_back(fused_set("reconfigured, correctly isolated trials only", st.fused_reconfigured_correct));
+  const FusedErrorSet& rc = s.fused.back();
+  s.simulated_reconfigured_trace_dps2 = rc.rms_dps.size() && rc.axes.size() && rc.axes[0].count > 0
+                                            ? rc.rms_dps.squaredNorm()
+                                            : kNaN;
+}
+
+// Mean (t interval over independent trials), standard deviation and median of the
+// detection delays [s].
+void DetectionSetup::summarize_delays(const std::vector<double>& delays, DetectionSummary& s) {
+  s.delay_mean_s = s.delay_mean_low_s = s.delay_mean_high_s = s.delay_std_s = s.delay_median_s = kNaN;
+  if (delays.empty()) return;
+  long double sum = 0;
+  for (double v : delays) sum += v;
+  const double mean = static_cast<double>(sum / static_cast<long double>(delays.size()));
+  long double ss = 0;
+  for (double v : delays) ss += (v - mean) * (v - mean);
+  s.delay_mean_s = mean;
+  if (delays.size() >= 2) {
+    s.delay_std_s = std::sqrt(static_cast<double>(ss / static_cast<long double>(delays.size() - 1)));
+    const double tq = core::student_t_quantile(0.975, static_cast<double>(delays.size() - 1));
+    const double se = s.delay_std_s / std::sqrt(static_cast<double>(delays.size()));
+    s.delay_mean_low_s = mean - tq * se;
+    s.delay_mean_high_s = mean + tq * se;
+  }
+  std::vector<double> sorted = delays;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t m = sorted.size();
+  s.delay_median_s = m % 2 ? sorted[m / 2] : 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]);
+}
+
+// Operating characteristic: simulated false-alarm and detection rates at each ROC
+// threshold (counted only where the decisions are independent), beside the closed form.
+void DetectionSetup::summarize_roc(const DetectionTrialStats& st, const std::vector<double>& roc_pd,
+                                   DetectionSummary& s) const {
   for (std::size_t j = 0; j < roc_thresholds_.size(); ++j) {
     RocPoint pt;
     pt.false_alarm_design = options_.roc_false_alarm[j];
@@ -502,11 +544,6 @@ DetectionSummary DetectionSetup::summarize(const DetectionTrialStats& st) const 
     pt.detection_closed_form = roc_pd[j];
     s.roc.push_back(pt);
   }
-  if (!independent_ && chi2)
-    s.notes.push_back("the processed samples are not independent (bias handling, bias walk, Gauss-Markov or a "
-                      "turn-on bias left in): rates have between-trial intervals and no operating-characteristic "
-                      "points are counted");
-  return s;
 }
 
 // ------------------------------------------------------------------------ monitor

@@ -673,9 +673,15 @@ void FusionEngine::Impl::predict_filter_terms() {
   for (const Source& s : sources) {
     const Mat Q = Ga * s.W * Ga.transpose();
     const Mat dsum = cov_sum(Fa, s.S0, Q, last + 1) - cov_sum(Fa, s.S0, Q, first);
+    // diag(A M A^T); zero without columns (a filter without states: Eigen's lazy product
+    // would index into the empty matrix, UBSan's offset to a null pointer).
+    auto quad_diag = [](const Mat& A, const Mat& M) -> Vec {
+      if (A.cols() == 0) return Vec::Zero(A.rows());
+      return (A * M * A.transpose()).diagonal();
+    };
     auto mean_var = [&](const Mat& cc, const Mat& JJ) -> Vec {
       const Mat cF = cc * Fa;
-      return ((cF * dsum * cF.transpose()).diagonal() + nd * (JJ * s.W * JJ.transpose()).diagonal()) / nd;
+      return (quad_diag(cF, dsum) + nd * quad_diag(JJ, s.W)) / nd;
     };
     Vec v = mean_var(c, J);
     if (s.term == "bias walk" && has_cm) {

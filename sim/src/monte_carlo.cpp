@@ -45,10 +45,11 @@ __attribute__((always_inline)) inline void compose_rows_impl(
     double* __restrict x) {
   const auto un = static_cast<std::size_t>(n);
   for (std::size_t j = 0; j < nb; ++j) {
+    // Buffers of terms not in this kernel may be empty (null): no pointer into them.
     double* __restrict xj = x + j * un;
-    const float* __restrict zwj = zw + j * ld;
-    const float* __restrict zkj = zk + j * ld;
-    const float* __restrict zgj = zg + j * ld;
+    const float* __restrict zwj = kExtra ? nullptr : zw + j * ld;
+    const float* __restrict zkj = kWalk ? zk + j * ld : nullptr;
+    const float* __restrict zgj = kGm ? zg + j * ld : nullptr;
     for (std::size_t r = 0; r < un; ++r) {
       double v = bias_on[r];
       if constexpr (kExtra) {

@@ -129,7 +129,9 @@ void philox_rounds_portable(std::uint32_t* __restrict w0, std::uint32_t* __restr
 // GCC 12's AVX-512 headers trip -Wmaybe-uninitialized inside the intrinsics themselves
 // (GCC bug 105593, the _mm512_undefined_* pass-through operands); nothing here is.
 #pragma GCC diagnostic push
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 __attribute__((target("avx512f"))) void philox_rounds_avx512(
     std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
     const std::uint32_t* k0s, const std::uint32_t* k1s) {

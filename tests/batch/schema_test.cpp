@@ -4,6 +4,8 @@
 // configuration (overrides included) is what is stored and hashed.
 #include <catch2/catch.hpp>
 
+#include <fmt/format.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -13,6 +15,7 @@
 #include <gyroarray/io/study_array.hpp>
 
 #include "support/study_runs.hpp"
+#include "support/test_files.hpp"
 
 using namespace gyroarray;
 using namespace gyroarray::io;
@@ -247,4 +250,56 @@ TEST_CASE("schema: duplicate keys, empty values and huge integers are rejected",
   // A 30 000-character study name is refused cleanly (it crashed the regex name check).
   CHECK_THAT(message_of("study: " + std::string(30000, 'a') + "\nruns: [{kind: analytic}]\n"),
              Catch::Contains("at most 100 letters"));
+}
+
+TEST_CASE("schema: noise.kalibr_file puts one characterised gyro's noise on every sensor",
+          "[batch][schema][kalibr]") {
+  gyroarray::recorded::testing::TempDir dir("kalibr_noise");
+  // Per-axis N 0.01, 0.02, 0.03 deg/sqrt(s) and K 1e-4, 2e-4, 3e-4 deg/s/sqrt(s), in the
+  // file's units (x pi/180); the one Kalibr value is the largest axis.
+  const double d2r = 3.14159265358979323846 / 180.0;
+  const std::string imu = dir.write(
+      "imu.yaml", fmt::format("gyroscope_noise_density: {:.17g}\ngyroscope_random_walk: {:.17g}\n"
+                              "update_rate: 200.0\ngyroarray_axes: [x, y, z]\n"
+                              "gyroarray_gyroscope_noise_density: [{:.17g}, {:.17g}, {:.17g}]\n"
+                              "gyroarray_gyroscope_random_walk: [{:.17g}, {:.17g}, {:.17g}]\n",
+                              0.03 * d2r, 3e-4 * d2r, 0.01 * d2r, 0.02 * d2r, 0.03 * d2r, 1e-4 * d2r,
+                              2e-4 * d2r, 3e-4 * d2r));
+  auto sim = [&](const std::string& extra) {
+    return parse_text("array: {platform: icosahedron, faces: 1-2" + extra + "}\nrate_hz: 400\n"
+                      "noise: {kalibr_file: " + imu + ", bias_sigma_dps: 0.05}\n",
+                      SimulationSource::kStandalone);
+  };
+  const Simulation t = sim("");
+  REQUIRE(t.array.rows() == 6);
+  REQUIRE(t.options.axis_errors.size() == 6);
+  for (int r = 0; r < 6; ++r) {
+    const int axis = t.array.row_index()[static_cast<std::size_t>(r)].second;
+    // White sigma per sample = N sqrt(rate): 0.01 sqrt(400) = 0.2 deg/s on x.
+    CHECK(std::sqrt(t.array.R()(r, r)) == Approx(0.01 * (axis + 1) * 20.0).epsilon(1e-12));
+    CHECK(t.options.axis_errors[static_cast<std::size_t>(r)].bias_walk_dps_rt_s ==
+          Approx(1e-4 * (axis + 1)).epsilon(1e-12));
+    // The other noise keys still apply to every axis.
+    CHECK(t.options.axis_errors[static_cast<std::size_t>(r)].bias_sigma_dps == 0.05);
+  }
+  // Single-axis sensors take the largest axis (Kalibr's one value per IMU).
+  const Simulation s1 = sim(", sensor: single-axis");
+  REQUIRE(s1.array.rows() == 2);
+  CHECK(std::sqrt(s1.array.R()(1, 1)) == Approx(0.03 * 20.0).epsilon(1e-12));
+  CHECK(s1.options.axis_errors[1].bias_walk_dps_rt_s == Approx(3e-4).epsilon(1e-12));
+  // One source of white noise and walk: the file or the keys, not both.
+  auto message = [&](const std::string& noise) {
+    try {
+      parse_text("array: {platform: icosahedron, faces: 1}\nnoise: {" + noise + "}\n", SimulationSource::kStandalone);
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK_THAT(message("kalibr_file: " + imu + ", sigma_dps: 0.1"),
+             Catch::Contains("give noise.kalibr_file or noise.sigma_dps, not both"));
+  CHECK_THAT(message("kalibr_file: " + imu + ", bias_walk_dps_rt_s: 1e-4"),
+             Catch::Contains("give noise.kalibr_file or noise.bias_walk_dps_rt_s, not both"));
+  // A file that is not there: the key, at its line and column.
+  CHECK_THAT(message("kalibr_file: " + dir.file("none.yaml")), Catch::StartsWith("c.yaml:2:22: noise.kalibr_file:"));
 }

@@ -94,7 +94,6 @@ TEST_CASE("raw output: the chosen trials' outputs and true rate, HDF5 and CSV al
   CHECK(g.datasets.at("R_dps2").data[0] == Approx(0.0016).epsilon(1e-15));
   CHECK(g.numbers.at("rate_hz") == 50.0);
   // The true rate: static during the calibration, then 2 pi f A cos(2 pi f t + phase).
-  const double kPi = 3.14159265358979323846;
   for (std::int64_t e = 0; e < total; e += 37) {
     const double tt = t.data[static_cast<std::size_t>(e)];
     for (int c = 0; c < 3; ++c) {

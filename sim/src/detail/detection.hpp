@@ -56,6 +56,17 @@ class DetectionSetup {
   std::int64_t regime_end() const { return regime_end_; }
 
  private:
+  // The parts of summarize().
+  DetectionSummary summarize_design(const DetectionTrialStats& stats) const;
+  void summarize_false_alarms(const DetectionTrialStats& stats, DetectionSummary& s) const;
+  void summarize_fault(DetectionSummary& s) const;
+  std::string why_not_isolable(int sensor) const;
+  void summarize_closed_forms(DetectionSummary& s, std::vector<double>& roc_pd) const;
+  void summarize_detection(const DetectionTrialStats& stats, DetectionSummary& s) const;
+  static void summarize_delays(const std::vector<double>& delays, DetectionSummary& s);
+  void summarize_roc(const DetectionTrialStats& stats, const std::vector<double>& roc_pd,
+                     DetectionSummary& s) const;
+
   DetectionOptions options_;
   DetectionContext context_;
   std::shared_ptr<const FaultInjector> faults_;

@@ -47,6 +47,9 @@ class SensorArray {
   /// The same array with every axis's white-noise 1-sigma set to `sigma_dps`, keeping
   /// the correlations of R (R' = sigma^2 C, C the correlation matrix of R).
   SensorArray with_white_sigma(double sigma_dps) const;
+  /// The same with row r's white-noise 1-sigma set to sigma_dps(r) (rows in H's order),
+  /// keeping the correlations of R.
+  SensorArray with_white_sigmas(const Eigen::VectorXd& sigma_dps) const;
 
  private:
   /// Keeps each sensor axis's sigma_dps equal to sqrt(R_rr): R is the one truth.
