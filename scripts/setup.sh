@@ -59,11 +59,12 @@ configure_asan() {
 build_asan() {
   configure_asan
   # Only what the fast tests run: the test executables that are targets (a script test
-  # such as cli_cases is not), the gyroarray binary the script tests drive, and the fuzz
-  # targets.
+  # such as cli_cases is not), the gyroarray binary the script tests drive, the MPI
+  # tests' result comparer, and the fuzz targets.
   local targets known
   known=$(cmake --build build/asan --target help | awk '/^\.\.\. / {print $2}')
-  targets=$( (ctest --test-dir build/asan -N -L fast | awk '/Test +#/ {print $3}'; echo gyroarray) \
+  targets=$( (ctest --test-dir build/asan -N -L fast | awk '/Test +#/ {print $3}'; echo gyroarray
+              echo gyroarray_compare_results) \
              | sort -u | grep -Fxf <(echo "$known"))
   # shellcheck disable=SC2086
   cmake --build build/asan -j"$JOBS" --target $targets fuzz_targets
@@ -108,14 +109,21 @@ figures() {
   fi
 }
 
+# Runs "$@" with the sanitizers' options: any report ends the process with an error.
+sanitized() {
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions=$ROOT/tests/lsan_suppressions.txt "$@"
+}
+
 run_tests() {
   echo "== Release build: whole suite =="
   ctest --test-dir build/release --output-on-failure -j"$JOBS"
   echo "== ASan+UBSan build: fast tests =="
   build_asan
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    LSAN_OPTIONS=suppressions=$ROOT/tests/lsan_suppressions.txt \
-    ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
+  sanitized ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
+  echo "== ASan+UBSan build: MPI runs (every rank's compute and MPI threads) =="
+  sanitized ctest --test-dir build/asan --output-on-failure -L mpi \
+    -R '^mpi_(reference|identical_np[123]|fault_and_resume)$'
   echo "== libFuzzer: readers, study loader, command line (fuzz/README.md) =="
   fuzz 15 built
 }

@@ -675,9 +675,9 @@ void FusionEngine::Impl::predict_filter_terms() {
     const Mat dsum = cov_sum(Fa, s.S0, Q, last + 1) - cov_sum(Fa, s.S0, Q, first);
     // diag(A M A^T); zero without columns (a filter without states: Eigen's lazy product
     // would index into the empty matrix, UBSan's offset to a null pointer).
-    auto quad_diag = [](const Mat& A, const Mat& M) -> Vec {
-      if (A.cols() == 0) return Vec::Zero(A.rows());
-      return (A * M * A.transpose()).diagonal();
+    auto quad_diag = [](const Mat& lhs, const Mat& mid) -> Vec {
+      if (lhs.cols() == 0) return Vec::Zero(lhs.rows());
+      return (lhs * mid * lhs.transpose()).diagonal();
     };
     auto mean_var = [&](const Mat& cc, const Mat& JJ) -> Vec {
       const Mat cF = cc * Fa;
