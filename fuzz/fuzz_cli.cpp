@@ -1,8 +1,8 @@
 // libFuzzer target: the command-line option parsers. The input is a command line, one
 // argument per line ('\n'-separated; at most 64). It goes
 //   1. through the whole `gyroarray` command line (cli::add_commands: every subcommand,
-//      option, validator and transform), with each command's body replaced by nothing:
-//      the bodies read and write files and compute, which the CLI case tests cover;
+//      option, validator and transform), stopped before any command's body runs: the
+//      bodies read and write files and compute, which the CLI case tests cover;
 //   2. through the simulation flags' one parser (cli::simulation_from: the flags of
 //      `simulate` and `fdi` resolved into the simulation schema, every key checked),
 //      for both roles;
@@ -66,11 +66,20 @@ void parse(CLI::App& app, const std::vector<std::string>& args) {
   refused_or_parsed([&] { app.parse(reversed); });
 }
 
+// Thrown by the top-level parse-complete callback: CLI11 runs it after every option,
+// validator and requirement was processed and before any subcommand's callback.
+struct ParsedOnly {};
+
 void whole_command_line(const std::vector<std::string>& args) {
   CLI::App app{cli::program_description(), "gyroarray"};
   cli::add_commands(app);
-  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) sub->callback([] {});
-  parse(app, args);
+  // The commands' callbacks stay in place (they own the parsed values' storage); they
+  // are never reached.
+  app.parse_complete_callback([] { throw ParsedOnly{}; });
+  try {
+    parse(app, args);
+  } catch (const ParsedOnly&) {
+  }
 }
 
 void simulation_flags(const std::vector<std::string>& args) {

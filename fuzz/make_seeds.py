@@ -140,8 +140,12 @@ def study_seeds(out):
         with open(f"{out}/study/{name}", "wb") as f:
             f.write(bytes([sel]) + body.encode())
 
+    # Loading these designs filters or FDI metrics for 2-12 s under the sanitizers: as
+    # seeds they would leave the fuzzer no time to mutate (and risk its 10 s timeout).
+    slow = {"fdi_testbed.yaml", "testbed_sine_kalman.yaml", "chang_cone.yaml", "chang_axial.yaml",
+            "kalman_bandwidth.yaml"}
     for f in sorted(os.listdir(studies)):
-        if f.endswith(".yaml"):
+        if f.endswith(".yaml") and f not in slow:
             text = open(os.path.join(studies, f), encoding="utf-8").read()
             study(f[:-5], 0x01 if "reduced:" in text else 0x00, text)
     study("small", 0x00, SMALL_STUDY % ("4", "noise.sigma_dps"))

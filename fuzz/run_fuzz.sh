@@ -13,6 +13,7 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 SEEDS=$BUILD/fuzz_seeds
 WORK=$BUILD/fuzz_corpus
 ART=$BUILD/fuzz_artifacts
+rm -rf "$ART"  # the crashes of this run only
 mkdir -p "$WORK" "$ART"
 /usr/bin/python3 "$HERE/make_seeds.py" "$SEEDS" >/dev/null || { echo "make_seeds.py failed" >&2; exit 1; }
 # libhdf5 sizes some metadata reads from the file and handles a failed malloc (a clean

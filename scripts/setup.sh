@@ -90,6 +90,8 @@ figures() {
   for s in planar_pair three_gyro_sine ma_window fault_tolerant; do
     /usr/bin/python3 scripts/plot_study.py "results/$s.h5" --out results/figures
   done
+  "$BIN" run studies/fdi_testbed.yaml --out-dir results --quiet >/dev/null
+  /usr/bin/python3 scripts/plot_fdi.py results/fdi_testbed.h5 --out results/figures
   # Real data: four pieces of the MPU6050 recording fused as gyros 1-4 of the test bed
   # (docs/recorded.md); skipped when ../shared/data is absent.
   local mat="$ROOT/../shared/data/mpu6050_static_10min.mat"
@@ -122,7 +124,11 @@ run_tests() {
   build_asan
   sanitized ctest --test-dir build/asan --output-on-failure -j"$JOBS" -L fast
   echo "== ASan+UBSan build: MPI runs (every rank's compute and MPI threads) =="
-  sanitized ctest --test-dir build/asan --output-on-failure -L mpi \
+  # Leak checking off here only: Open MPI unloads its dlopen'ed components at MPI_Finalize,
+  # so their leftovers have no module left to suppress by; the same gyroarray code runs
+  # with leak checking in the fast tests above.
+  sanitized env ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+    ctest --test-dir build/asan --output-on-failure -L mpi \
     -R '^mpi_(reference|identical_np[123]|fault_and_resume)$'
   echo "== libFuzzer: readers, study loader, command line (fuzz/README.md) =="
   fuzz 15 built

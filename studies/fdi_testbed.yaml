@@ -6,7 +6,7 @@
 #  step_size       a step on axis 1 of gyro 5 from 0 to 14 sigma, per-sample chi-square
 #                  test, white Gaussian noise (no quantization, no bias): the simulated
 #                  detection and false-alarm rates against their closed forms, and the
-#                  operating characteristics at each size (no figure script yet)
+#                  operating characteristics at each size (scripts/plot_fdi.py)
 #  isolation_2mdf  the closing-note number: correct isolation at twice the minimum
 #                  detectable step (2 x 0.349263 deg/s), 20 000 trials
 #  <kind>          gyro 5 failing (all three axes) in each way the engine can inject,

@@ -50,6 +50,14 @@ if(Python3_EXECUTABLE)
   set_tests_properties(layout_rule_self_test layout_rule PROPERTIES LABELS fast)
 endif()
 
+# The figure scripts on real study output (label scripts: the Release suite only).
+if(Python3_EXECUTABLE AND TARGET gyroarray)
+  add_test(NAME plot_fdi_script
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/plot_fdi_test.sh $<TARGET_FILE:gyroarray>
+                   ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_fdi)
+  set_tests_properties(plot_fdi_script PROPERTIES LABELS scripts TIMEOUT 120)
+endif()
+
 # A downstream project builds against the installed package (examples/downstream).
 if(GYROARRAY_INSTALL AND TARGET gyroarray)
   add_test(NAME downstream_install

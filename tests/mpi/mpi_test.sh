@@ -89,6 +89,35 @@ resume_and_compare() {
   "$compare" "$ref/$name.h5" "$dir/$name.h5" "$ref/$name.csv" "$dir/$name.csv"
 }
 
+# Stops (SIGSTOP) rank $2 of a running job (stderr to $1; "${@:4}" more run options, with
+# --rank-timeout $timeout_s): the job must end within the rank timeout + 5 s with exit
+# code 3 and a message matching the regex $3, and the stopped rank must not be left
+# behind (a zombie waiting to be reaped is gone).
+stop_rank_case() {
+  local err=$1 rank=$2 message=$3 pid state
+  start_job "$err" --rank-timeout "$timeout_s" "${@:4}"
+  wait_first_point "$err"
+  pid=$(rank_pid "$rank")
+  kill -STOP "$pid"
+  t0=$(now)
+  wait_job
+  cat "$err" >&2
+  echo "rank $rank stopped: the job ended ${took} s later with exit code $rc (rank timeout ${timeout_s} s)"
+  for _ in $(seq 50); do
+    state=$(awk '/^State:/ { print $2 }' "/proc/$pid/status" 2> "$err.kill" || true)
+    [ -z "$state" ] || [ "$state" = Z ] && break
+    sleep 0.1
+  done
+  if [ -n "$state" ] && [ "$state" != Z ]; then
+    kill -KILL "$pid"
+    fail "the stopped rank $rank was left behind (state $state)"
+  fi
+  [ "$rc" -eq 3 ] || fail "a lost rank $rank must end the job with exit code 3, got $rc"
+  awk -v t="$took" -v l="$timeout_s" 'BEGIN { exit !(t <= l + 5) }' \
+    || fail "the job must end within the rank timeout + 5 s, took ${took} s"
+  grep -Eq "$message" "$err" || fail "the error must name the silent rank and how long it was silent"
+}
+
 # Signals one process of a running job and checks how the job ends: $1 the job's stderr
 # file, $2 the signal (TERM, INT), $3 the target (mpirun, or a rank number), $4 the exit
 # code expected (any: non-zero), $5 1 when rank 0 must report the interruption.
@@ -195,57 +224,15 @@ YAML
     awk -v t="$study_s" 'BEGIN { exit !(t > 1.5) }' || fail "the long units took only ${study_s} s (the test needs units longer than the 1 s rank timeout)"
     # 2. Rank 1 stopped (SIGSTOP) in the middle of the stall study.
     timeout_s=3
-    start_job "$dir.err" --rank-timeout "$timeout_s"
-    wait_first_point "$dir.err"
-    worker=$(rank_pid 1)
-    kill -STOP "$worker"
-    t0=$(now)
-    wait_job
-    cat "$dir.err" >&2
-    echo "rank 1 stopped: the job ended ${took} s later with exit code $rc (rank timeout ${timeout_s} s)"
-    # The stopped rank must not be left behind (a zombie waiting to be reaped is gone).
-    for _ in $(seq 50); do
-      state=$(awk '/^State:/ { print $2 }' "/proc/$worker/status" 2> "$dir.kill" || true)
-      [ -z "$state" ] || [ "$state" = Z ] && break
-      sleep 0.1
-    done
-    if [ -n "$state" ] && [ "$state" != Z ]; then
-      kill -KILL "$worker"
-      fail "the stopped rank was left behind (state $state)"
-    fi
-    [ "$rc" -eq 3 ] || fail "a lost rank must end the job with exit code 3, got $rc"
-    awk -v t="$took" -v l="$timeout_s" 'BEGIN { exit !(t <= l + 5) }' \
-      || fail "the job must end within the rank timeout + 5 s, took ${took} s"
-    grep -Eq "rank 1 stopped answering: nothing heard from it for [0-9.]+ s" "$dir.err" \
-      || fail "the error must name the rank and how long it was silent"
+    stop_rank_case "$dir.err" 1 "rank 1 stopped answering: nothing heard from it for [0-9.]+ s"
     check_partial "$dir.err"
     resume_and_compare
     # 3. Rank 0 stopped (SIGSTOP) in the middle of the study: rank 1 hears no beat for the
     #    rank timeout and ends the job (MPI_Abort, exit code 3), naming rank 0; the
     #    stopped rank 0 is not left behind, and its partial file resumes bit for bit.
     rm -f "$dir/$name.h5" "$dir/$name.csv"
-    start_job "$dir.err0" --rank-timeout "$timeout_s" --checkpoint-s 0.1
-    wait_first_point "$dir.err0"
-    coordinator=$(rank_pid 0)
-    kill -STOP "$coordinator"
-    t0=$(now)
-    wait_job
-    cat "$dir.err0" >&2
-    echo "rank 0 stopped: the job ended ${took} s later with exit code $rc (rank timeout ${timeout_s} s)"
-    for _ in $(seq 50); do
-      state=$(awk '/^State:/ { print $2 }' "/proc/$coordinator/status" 2> "$dir.kill" || true)
-      [ -z "$state" ] || [ "$state" = Z ] && break
-      sleep 0.1
-    done
-    if [ -n "$state" ] && [ "$state" != Z ]; then
-      kill -KILL "$coordinator"
-      fail "the stopped rank 0 was left behind (state $state)"
-    fi
-    [ "$rc" -eq 3 ] || fail "a lost rank 0 must end the job with exit code 3, got $rc"
-    awk -v t="$took" -v l="$timeout_s" 'BEGIN { exit !(t <= l + 5) }' \
-      || fail "the job must end within the rank timeout + 5 s, took ${took} s"
-    grep -Eq "rank 1: rank 0 stopped answering: nothing heard from it for [0-9.]+ s" "$dir.err0" \
-      || fail "the error must name rank 0 and how long it was silent"
+    stop_rank_case "$dir.err0" 0 "rank 1: rank 0 stopped answering: nothing heard from it for [0-9.]+ s" \
+      --checkpoint-s 0.1
     [ -f "$dir/$name.h5.partial" ] || fail "the partial file must exist"
     [ ! -f "$dir/$name.h5" ] || fail "no final results after an interrupted run"
     grep -q "last checkpoint (--checkpoint-s) are kept in $dir/$name.h5.partial" "$dir.err0" \
