@@ -112,24 +112,6 @@ def main():
           f"{len(os.listdir(out + '/study'))} study and {len(os.listdir(out + '/cli'))} cli seeds to {out}")
 
 
-SMALL_STUDY = """study: seed
-seed: 1
-array:
-  sensors:
-    - {type: az_el, azimuth_deg: 0, elevation_deg: 35.26, sigma_dps: 0.04}
-    - {type: az_el, azimuth_deg: 120, elevation_deg: 35.26, sigma_dps: 0.05}
-    - {type: axis, direction: [0, 0, 1], sigma_dps: 0.03}
-runs:
-  - kind: monte_carlo
-    name: mc
-    rate_hz: 100
-    duration_s: 10
-    trials: %s
-    sweep:
-      %s: [0.02, 0.03]
-"""
-
-
 def study_seeds(out):
     """fuzz_study_load: one selector byte (bit 0 reduced, bit 1 seed override), then the
     study. Every shipped study, and the issue-16 study reproducers in miniature."""
@@ -148,17 +130,25 @@ def study_seeds(out):
         if f.endswith(".yaml") and f not in slow:
             text = open(os.path.join(studies, f), encoding="utf-8").read()
             study(f[:-5], 0x01 if "reduced:" in text else 0x00, text)
-    study("small", 0x00, SMALL_STUDY % ("4", "noise.sigma_dps"))
-    study("sweep_typo", 0x00, SMALL_STUDY % ("4", "noise.bias_walk"))
-    study("trials_overflow", 0x02, SMALL_STUDY % ("4294967297", "noise.sigma_dps"))
-    study("trials_empty", 0x00, SMALL_STUDY % ("", "noise.sigma_dps"))
-    study("duplicate_key", 0x00, SMALL_STUDY.replace("    trials: %s\n", "    trials: 2\n    trials: 0\n")
-          % "noise.sigma_dps")
-    study("long_name", 0x00, SMALL_STUDY.replace("name: mc", "name: " + "m" * 30000) % ("4", "noise.sigma_dps"))
-    study("huge_frequency", 0x00, (SMALL_STUDY % ("4", "noise.sigma_dps")).replace(
-        "    sweep:", "    motion: {kind: sine, amplitude_deg: [30, 0, 0], frequency_hz: 1e300}\n    sweep:"))
-    study("motion_dev_zero", 0x00, (SMALL_STUDY % ("4", "noise.sigma_dps")).replace(
-        "    sweep:", "    motion: {kind: file, file: /dev/zero}\n    sweep:"))
+    # The reproducers: one shipped Monte-Carlo study (a seed itself), each with one hostile
+    # edit. An edit that no longer applies (the study changed) is an error, not a seed
+    # silently equal to the study.
+    base = open(os.path.join(studies, "ma_window.yaml"), encoding="utf-8").read()
+
+    def edited(old, new):
+        if old not in base:
+            sys.exit(f"make_seeds.py: studies/ma_window.yaml no longer has {old!r}")
+        return base.replace(old, new, 1)
+
+    motion = "    sweep:"
+    study("sweep_typo", 0x00, edited("      noise.bias_walk_dps_rt_s:", "      noise.bias_walk:"))
+    study("trials_overflow", 0x02, edited("    trials: 4\n", "    trials: 4294967297\n"))
+    study("trials_empty", 0x00, edited("    trials: 4\n", "    trials:\n"))
+    study("duplicate_key", 0x00, edited("    trials: 4\n", "    trials: 2\n    trials: 0\n"))
+    study("long_name", 0x00, edited("name: window_vs_walk", "name: " + "m" * 30000))
+    study("huge_frequency", 0x00, edited(
+        motion, "    motion: {kind: sine, amplitude_deg: [30, 0, 0], frequency_hz: 1e300}\n" + motion))
+    study("motion_dev_zero", 0x00, edited(motion, "    motion: {kind: file, file: /dev/zero}\n" + motion))
     study("position_overflow", 0x00, """study: s
 array: {platform: testbed, faces: [1, 2147483648, -9223372036854775808]}
 runs:
@@ -166,7 +156,7 @@ runs:
     name: a
 """)
     study("alias_bomb", 0x00, "a: &a [1, 1, 1]\nb: &b [*a, *a, *a]\nc: &c [*b, *b, *b]\nstudy: x\n")
-    study("bom", 0x00, "\ufeff" + SMALL_STUDY % ("4", "noise.sigma_dps"))
+    study("bom", 0x00, "\ufeff" + base)
 
 
 def cli_seeds(out):

@@ -101,7 +101,17 @@ void check_layout(const H5::DataSet& ds, const hsize_t* dims, int rank, const st
                                      path, name, offset, static_cast<double>(offset + data_bytes), file_bytes));
     return;
   }
-  if (layout != H5D_CHUNKED) return;  // compact: the data is inside the header
+  if (layout == H5D_COMPACT) {
+    // The data is inside the object header: it must be all there (libhdf5 1.10 copies
+    // from a null buffer when a damaged header stores fewer bytes than the dataspace).
+    const hsize_t stored = H5Dget_storage_size(ds.getId());
+    if (static_cast<long double>(stored) != data_bytes)
+      throw InvalidInput(fmt::format("{}: '{}' of shape {} needs {:.0f} bytes but its header stores {}: the "
+                                     "file is damaged",
+                                     path, name, shape_text(dims, rank), static_cast<double>(data_bytes), stored));
+    return;
+  }
+  if (layout != H5D_CHUNKED) return;
   hsize_t chunk[H5S_MAX_RANK] = {};
   if (plist.getChunk(rank, chunk) != rank)
     throw InvalidInput(fmt::format("{}: '{}': chunk rank differs from the dataset's", path, name));

@@ -98,10 +98,20 @@ bool has_prefix(const std::string& s, const std::string& prefix) {
 
 // Rejects duplicate keys in every map (yaml-cpp keeps the first silently) and bounds the
 // work of walking documents with many aliases.
-void check_duplicates(const YAML::Node& n, const std::string& file, std::size_t& budget) {
+// Deeper than any gyroarray file needs (a study is about 6 levels deep).
+constexpr int kMaxYamlDepth = 64;
+
+void check_duplicates(const YAML::Node& n, const std::string& file, std::size_t& budget, int depth = 0) {
   if (budget == 0)
     throw YamlError(file, 0, 0, "", "the document expands to more than 1e6 nodes (aliases?); refused");
   --budget;
+  // An alias inside its own anchor (`b: &b [*b]`) makes the tree a cycle.
+  if (depth > kMaxYamlDepth) {
+    const YAML::Mark m = n.Mark();
+    throw YamlError(file, m.line + 1, m.column + 1, "",
+                    "nested more than " + std::to_string(kMaxYamlDepth) +
+                        " levels deep (an alias inside its own anchor?); refused");
+  }
   if (n.IsMap()) {
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
@@ -111,10 +121,10 @@ void check_duplicates(const YAML::Node& n, const std::string& file, std::size_t&
         throw YamlError(file, m.line + 1, m.column + 1, key,
                         "duplicate key '" + key + "' (each key may appear once in a map)");
       }
-      check_duplicates(it->second, file, budget);
+      check_duplicates(it->second, file, budget, depth + 1);
     }
   } else if (n.IsSequence()) {
-    for (auto it = n.begin(); it != n.end(); ++it) check_duplicates(*it, file, budget);
+    for (auto it = n.begin(); it != n.end(); ++it) check_duplicates(*it, file, budget, depth + 1);
   }
 }
 

@@ -649,6 +649,28 @@ TEST_CASE("import: a file on which libhdf5 itself crashes is refused with a mess
                                               Catch::Contains("damaged"));
 }
 
+TEST_CASE("import: a compact dataset whose header stores less than its shape is refused (fuzzing "
+          "reproducer)",
+          "[io][import][hdf5][hostile]") {
+  // fuzz/regressions/table/hdf5_compact_header_short: /data/imu (3 x 40 doubles) with a
+  // compact layout that stores 0 bytes; libhdf5 1.10.8 copies from a null buffer
+  // (SIGSEGV in H5D__select_read) unless the layout is compared with the shape first.
+  std::string bytes;
+  {
+    std::ifstream in(std::string(GYROARRAY_SOURCE_DIR) + "/fuzz/regressions/table/hdf5_compact_header_short",
+                     std::ios::binary);
+    REQUIRE(in);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  TempDir dir("compact");
+  const std::string path = dir.write("short.h5", bytes.substr(1));
+  ImportOptions o;
+  o.format = FileFormat::kHdf5;
+  o.dataset = "/data/imu";
+  CHECK_THROWS_WITH(import_file(path, o), Catch::Contains("short.h5: '/data/imu' of shape (3, 40) needs 960 bytes "
+                                                          "but its header stores 0: the file is damaged"));
+}
+
 TEST_CASE("import: without line numbers the values are the same, and checks refuse the recording",
           "[io][import]") {
   ImportOptions o;

@@ -41,3 +41,17 @@ TEST_CASE("yaml: choices list the allowed values and suggest one", "[studies][ya
   CHECK(edit_distance("kitten", "sitting") == 3);
   CHECK(closest_match("xyzzy", {"analytic", "monte_carlo"}).empty());
 }
+
+TEST_CASE("yaml: an alias inside its own anchor (a cycle) is refused, not followed (fuzzing reproducer)",
+          "[studies][yaml][hostile]") {
+  // fuzz/regressions/study/alias_inside_own_anchor: `b: &b [*b]` made the duplicate-key
+  // walk recurse until the stack overflowed.
+  CHECK_THROWS_WITH(YNode::load_string("a: 1\nb: &b [*b]\nstudy: x\n", "cycle.yaml"),
+                    Catch::StartsWith("cycle.yaml:") &&
+                        Catch::Contains("nested more than 64 levels deep (an alias inside its own anchor?); refused"));
+  // 64 levels of honest nesting still load.
+  std::string deep = "a: ";
+  for (int i = 0; i < 60; ++i) deep += "[";
+  for (int i = 0; i < 60; ++i) deep += "]";
+  CHECK_NOTHROW(YNode::load_string(deep + "\n", "deep.yaml"));
+}
