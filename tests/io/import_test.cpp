@@ -628,20 +628,27 @@ TEST_CASE("import: text parsed in 1, 2, 3 or 8 threads gives the same recording 
   }
 }
 
+namespace {
+
+// A committed fuzz reproducer of fuzz_table_import (fuzz/regressions/table/NAME) without
+// its selector byte: the file the fuzzer handed the reader.
+std::string table_reproducer(const std::string& name) {
+  std::ifstream in(std::string(GYROARRAY_SOURCE_DIR) + "/fuzz/regressions/table/" + name, std::ios::binary);
+  REQUIRE(in);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  REQUIRE(bytes.size() > 1);
+  return bytes.substr(1);
+}
+
+}  // namespace
+
 TEST_CASE("import: a file on which libhdf5 itself crashes is refused with a message (fuzzing "
           "reproducer)",
           "[io][import][hdf5][hostile]") {
   // fuzz/regressions/table/hdf5_btree_segv: a damaged group B-tree that makes libhdf5
   // 1.10.8 (and h5py) die by SIGSEGV in H5F__accum_read; byte 0 is the fuzzer's selector.
-  std::string bytes;
-  {
-    std::ifstream in(std::string(GYROARRAY_SOURCE_DIR) + "/fuzz/regressions/table/hdf5_btree_segv",
-                     std::ios::binary);
-    REQUIRE(in);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
   TempDir dir("segv");
-  const std::string path = dir.write("bad.h5", bytes.substr(1));
+  const std::string path = dir.write("bad.h5", table_reproducer("hdf5_btree_segv"));
   ImportOptions o;
   o.format = FileFormat::kHdf5;
   o.dataset = "/rate_dps";
@@ -655,15 +662,8 @@ TEST_CASE("import: a compact dataset whose header stores less than its shape is 
   // fuzz/regressions/table/hdf5_compact_header_short: /data/imu (3 x 40 doubles) with a
   // compact layout that stores 0 bytes; libhdf5 1.10.8 copies from a null buffer
   // (SIGSEGV in H5D__select_read) unless the layout is compared with the shape first.
-  std::string bytes;
-  {
-    std::ifstream in(std::string(GYROARRAY_SOURCE_DIR) + "/fuzz/regressions/table/hdf5_compact_header_short",
-                     std::ios::binary);
-    REQUIRE(in);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
   TempDir dir("compact");
-  const std::string path = dir.write("short.h5", bytes.substr(1));
+  const std::string path = dir.write("short.h5", table_reproducer("hdf5_compact_header_short"));
   ImportOptions o;
   o.format = FileFormat::kHdf5;
   o.dataset = "/data/imu";
