@@ -3,7 +3,7 @@
 # executable and the command-line fuzz target share it); main.cpp parses and runs.
 add_library(gyroarray_cli_commands STATIC app.cpp cli_util.cpp cmd_run.cpp cmd_geometry.cpp
             cmd_simulate.cpp cmd_allan.cpp cmd_search.cpp cmd_optimize.cpp cmd_recorded.cpp
-            recorded_args.cpp sim_flags.cpp cmd_fdi.cpp)
+            recorded_args.cpp sim_flags.cpp cmd_fdi.cpp objective_flags.cpp)
 target_include_directories(gyroarray_cli_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gyroarray_cli_commands PUBLIC gyroarray::batch CLI11::CLI11 fmt::fmt
                       PRIVATE OpenMP::OpenMP_CXX gyroarray_warnings gyroarray_sanitize)

@@ -16,6 +16,7 @@
 #include <gyroarray/optim/continuous.hpp>
 
 #include "cli_util.hpp"
+#include "objective_flags.hpp"
 #include "commands.hpp"
 
 namespace gyroarray::cli {
@@ -42,6 +43,7 @@ struct OptimizeArgs {
   std::string out_file;
   std::string config;
   bool json = false;
+  IsolabilityFlags isolability;
 };
 
 Eigen::Vector3d sigma_xyz_from_flags(const OptimizeArgs& a) {
@@ -59,12 +61,16 @@ optim::FreeKind kind_from_flags(const OptimizeArgs& a) {
 
 /// How `gyroarray optimize` spells the libraries' settings.
 const FlagNames& optimize_flags() {
-  static const FlagNames f = {
+  static const FlagNames f = [] {
+    FlagNames n = {
       {"n", "--n"}, {"sigmas_dps", "--sigmas"}, {"sigma_dps", "--sigma"}, {"sensor", "--sensor"},
       {"fixed", "--fixed"}, {"min_elevation_deg", "--min-elevation"},
       {"max_elevation_deg", "--max-elevation"}, {"min_axis_angle_deg", "--min-angle"},
       {"starts", "--starts"}, {"max_evaluations", "--max-evaluations"}, {"faults", "--faults"},
       {"weights", "--weights"}, {"algorithm", "--algorithm"}};
+    n.insert(isolability_flag_names().begin(), isolability_flag_names().end());
+    return n;
+  }();
   return f;
 }
 
@@ -92,6 +98,7 @@ optim::GeometryProblem problem_from_flags(const OptimizeArgs& a) {
   const auto w = parse_number_list(a.weights, "--weights");
   if (w.size() != 3) throw InvalidInput("--weights: expected three numbers wx,wy,wz");
   p.objective.weights = Eigen::Vector3d(w[0], w[1], w[2]);
+  apply_isolability_flags(a.isolability, p.objective);
   p.min_elevation_deg = a.min_elevation;
   p.max_elevation_deg = a.max_elevation;
   p.min_axis_angle_deg = a.min_angle;
@@ -130,6 +137,10 @@ nlohmann::json optimize_json(const optim::GeometryProblem& p, const optim::Optim
   out["success"] = r.success;
   out["status"] = r.status;
   out["value"] = num(r.value);
+  if (r.isolability_figure)
+    out["isolability"] = {{"metric", optim::to_string(*p.objective.parity_metric())},
+                          {"figure", num(*r.isolability_figure)},
+                          {"precision_value", r.precision_value ? num(*r.precision_value) : nlohmann::json(nullptr)}};
   out["bound"] = r.bound ? nlohmann::json(*r.bound) : nlohmann::json(nullptr);
   out["gap_rel"] = r.gap_rel ? nlohmann::json(*r.gap_rel) : nlohmann::json(nullptr);
   out["min_angle_violation_deg"] = r.min_angle_violation_deg;
@@ -213,6 +224,13 @@ void run_optimize(const OptimizeArgs& a) {
   text += fmt::format("objective: {:.12g}", r.value);
   if (r.bound)
     text += fmt::format("   bound d^2/sum(1/sigma^2) = {:.12g}   gap {:.3e}", *r.bound, *r.gap_rel);
+  if (r.isolability_figure) {
+    const bool mdf = *p.objective.parity_metric() == optim::IsolabilityMetric::kMdf;
+    text += fmt::format("\n{} at the optimum: {:.12g}{}", mdf ? "mdf (per sample)" : "max_cos",
+                        *r.isolability_figure, mdf ? " deg/s" : "");
+    if (r.precision_value)
+      text += fmt::format("   {} alone: {:.12g}", optim::to_string(p.objective.kind), *r.precision_value);
+  }
   text += fmt::format("\nevaluations {}, {:.3f} s\n\nfree sensors:\n", r.evaluations, r.seconds);
   nlohmann::json free;
   text += free_sensors_text(p, r, free);
@@ -256,7 +274,7 @@ void add_optimize_command(CLI::App& app) {
                   "per-sensor 1-sigma [deg/s], one per free sensor (triads: scales --sigma-xyz)");
   cmd->add_option("--sigma-xyz", args->sigma_xyz, "triads: x,y,z 1-sigma [deg/s]");
   cmd->add_flag("--planar", args->planar, "planar array: axes in the body x-y plane, (2.2)");
-  cmd->add_option("--objective", args->objective, "trace, logdet, maxeig, weighted, fault")
+  cmd->add_option("--objective", args->objective, "trace, logdet, maxeig, weighted, fault; max_cos (isolability), mdf (minimum detectable fault, deg/s)")
       ->capture_default_str();
   cmd->add_option("--weights", args->weights, "per-body-axis weights for --objective weighted")
       ->capture_default_str();
@@ -289,6 +307,7 @@ void add_optimize_command(CLI::App& app) {
                   "sensor-array YAML of sensors held fixed (docs/array_yaml.md)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out_file, "write the optimised array as sensor-array YAML");
+  add_isolability_flags(cmd, args->isolability);
   CLI::Option* config =
       cmd->add_option("--config", args->config,
                       "YAML file with the settings of a study's optimize run (n, sensor, sigma_dps, "
@@ -298,7 +317,8 @@ void add_optimize_command(CLI::App& app) {
   for (const char* flag : {"--n", "--sensor", "--sigma", "--sigmas", "--sigma-xyz", "--planar",
                            "--objective", "--weights", "--faults", "--algorithm", "--starts",
                            "--max-evaluations", "--min-elevation", "--max-elevation",
-                           "--min-angle", "--fixed"})
+                           "--min-angle", "--fixed", "--isolability", "--isolability-limit", "--isolability-weight",
+                           "--false-alarm", "--missed-detection"})
     config->excludes(cmd->get_option(flag));
   reject_renamed_flags(*cmd, {{"--kind", "--sensor"}, {"--max-evals", "--max-evaluations"}});
   cmd->add_flag("--json", args->json, "print JSON instead of tables");

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -636,6 +637,13 @@ struct FuseArgs {
   double q_acc = 100.0;
   std::string bias_model = "from-noise";
   std::string datasheet_plot;  // --datasheet-plot FIG.png
+  // --fdi-test: the parity test on every recorded sensor (docs/fdi.md, "Recorded data")
+  std::string fdi_test;
+  double false_alarm = 1e-3;
+  int fdi_window = 10;
+  double cusum_shift = 1.0;
+  double cusum_arl0 = 1e4;
+  int parity_list = 10;
 };
 
 // --method kalman: the filter's options from the flags.
@@ -852,6 +860,13 @@ std::string noise_table(const std::vector<SensorCharacterization>& noise, NoiseS
   return t;
 }
 
+/// The recordings' file names, in order (the parity report names blamed sensors by them).
+std::vector<std::string> file_names(const std::vector<Recording>& recs) {
+  std::vector<std::string> out;
+  for (const Recording& r : recs) out.push_back(std::filesystem::path(r.source).filename().string());
+  return out;
+}
+
 void run_fuse(const FuseArgs& a) {
   if (a.plot && a.h5_out.empty())
     throw InvalidInput("--plot: the figure is made from the HDF5 file; give --h5 FILE too");
@@ -870,6 +885,25 @@ void run_fuse(const FuseArgs& a) {
     throw InvalidInput("--known-bias: only used with --bias known (got --bias " + a.bias + ")");
   const KnownBiasMatch match = parse_known_bias_match(a.known_bias_match);
   fo.filter = filter_options(a);
+  if (!a.fdi_test.empty()) {
+    fdi::DetectorOptions d;
+    d.test = sim::parse_detection_test(a.fdi_test);
+    d.false_alarm_probability = a.false_alarm;
+    d.window_samples = a.fdi_window;
+    d.cusum_shift_sigma = a.cusum_shift;
+    d.cusum_target_arl0_samples = a.cusum_arl0;
+    if (!(a.false_alarm > 0.0 && a.false_alarm < 1.0))
+      throw InvalidInput(fmt::format("--false-alarm: expected a probability in (0, 1), got {}", a.false_alarm));
+    if (a.fdi_window < 1) throw InvalidInput(fmt::format("--fdi-window: expected >= 1 samples, got {}", a.fdi_window));
+    if (!(a.cusum_shift > 0.0) || !std::isfinite(a.cusum_shift))
+      throw InvalidInput(fmt::format("--cusum-shift: expected a shift > 0, got {}", a.cusum_shift));
+    if (!(a.cusum_arl0 > 1.0) || !std::isfinite(a.cusum_arl0))
+      throw InvalidInput(fmt::format("--cusum-arl0: expected a run length > 1 sample, got {}", a.cusum_arl0));
+    d.validate();
+    fo.parity = d;
+    if (a.parity_list < 0) throw InvalidInput("--parity-list: expected >= 0 alarm runs");
+    fo.parity_max_listed = a.parity_list;
+  }
   MeasuredFuseOptions mo;
   try {
     mo.sigma = parse_noise_sigma(a.sigma);
@@ -922,6 +956,7 @@ void run_fuse(const FuseArgs& a) {
         ds.push_back({{"output", c.channel}, {"fit", c.fit ? noise_fit_json(*c.fit) : nlohmann::json(c.note)}});
       j["datasheet"] = ds;
     }
+    if (res.parity) j["parity"] = nlohmann::json::parse(parity_json_text(*res.parity, file_names(recs)));
     j.update(offsets_json(p));
     print(j.dump(2) + "\n");
     plot();
@@ -932,6 +967,7 @@ void run_fuse(const FuseArgs& a) {
                               p.report.count(Severity::kWarning), to_string(p.report.policy));
   t += offsets_table(p);
   t += noise_table(mf.noise, mo.sigma, reference.has_value()) + "\n" + fusion_table(res) + filter_table(res);
+  if (res.parity) t += "\n" + parity_table(*res.parity, file_names(recs));
   if (mf.datasheet)
     t += "\ndata sheet of the recorded virtual gyro (Allan deviation, IEEE-952 terms it identifies):\n" +
          allan_fit_tables(*mf.datasheet);
@@ -1119,12 +1155,37 @@ void add_recorded_commands(CLI::App& app) {
                  "from-noise (a random-walk bias state per channel with the K its characterisation "
                  "identified) or none")
       ->capture_default_str()->group(kal);
+  const std::string par = "Parity test (fault detection on the recording; docs/fdi.md)";
+  fu->add_option("--fdi-test", fargs->fdi_test,
+                 "run the parity test on every recorded sensor: per-sample, window or cusum; lists "
+                 "the alarm samples and the sensor each blames")
+      ->check(CLI::IsMember({"per-sample", "window", "cusum"}))->group(par);
+  fu->add_option("--false-alarm", fargs->false_alarm, "false-alarm probability per decision (per-sample, window)")
+      ->capture_default_str()->group(par);
+  fu->add_option("--fdi-window", fargs->fdi_window, "window W of the window test [samples]")
+      ->capture_default_str()->group(par);
+  fu->add_option("--cusum-shift", fargs->cusum_shift, "CUSUM design shift [sigma of the normalised parity]")
+      ->capture_default_str()->group(par);
+  fu->add_option("--cusum-arl0", fargs->cusum_arl0, "CUSUM mean run length to a false alarm [samples]")
+      ->capture_default_str()->group(par);
+  fu->add_option("--parity-list", fargs->parity_list, "alarm runs listed (the rest are counted)")
+      ->capture_default_str()->group(par);
   fu->callback([fargs, fu] {
     // The filter's flags change nothing without the filter, nor --q-acc without the
     // second-order model: refused, as simulate refuses inert keys.
     for (const char* flag : {"--rate-model", "--q-rate", "--q-acc", "--bias-model", "--datasheet-plot"})
       if (fu->count(flag) > 0 && fargs->method == "wls")
         throw InvalidInput(std::string(flag) + ": changes nothing here: --method is wls (give --method kalman)");
+    for (const char* flag : {"--false-alarm", "--fdi-window", "--cusum-shift", "--cusum-arl0", "--parity-list"})
+      if (fu->count(flag) > 0 && fargs->fdi_test.empty())
+        throw InvalidInput(std::string(flag) + ": changes nothing here: no parity test (give --fdi-test)");
+    if (fu->count("--fdi-window") > 0 && fargs->fdi_test != "window")
+      throw InvalidInput("--fdi-window: changes nothing here: --fdi-test is " + fargs->fdi_test);
+    for (const char* flag : {"--cusum-shift", "--cusum-arl0"})
+      if (fu->count(flag) > 0 && !fargs->fdi_test.empty() && fargs->fdi_test != "cusum")
+        throw InvalidInput(std::string(flag) + ": changes nothing here: --fdi-test is " + fargs->fdi_test);
+    if (fu->count("--false-alarm") > 0 && fargs->fdi_test == "cusum")
+      throw InvalidInput("--false-alarm: changes nothing here: the cusum test is designed by --cusum-arl0");
     if (fu->count("--q-acc") > 0 && fargs->method == "kalman" && fargs->rate_model != "second-order")
       throw InvalidInput("--q-acc: changes nothing here: --rate-model is " + fargs->rate_model);
     run_fuse(*fargs);

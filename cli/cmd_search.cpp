@@ -20,6 +20,7 @@
 #include <gyroarray/optim/search.hpp>
 
 #include "cli_util.hpp"
+#include "objective_flags.hpp"
 #include "commands.hpp"
 
 namespace gyroarray::cli {
@@ -50,6 +51,7 @@ struct SearchArgs {
   double progress_s = 0.0;  ///< 0: 1 s on a terminal, 10 s otherwise
   std::string out_dir;
   bool json = false;
+  IsolabilityFlags isolability;
 };
 
 Eigen::Vector3d parse_sigma3(const std::string& text, const std::string& what) {
@@ -117,13 +119,17 @@ optim::SearchSetup setup_from_flags(const SearchArgs& a) {
 
 /// How `gyroarray search` spells the libraries' settings.
 const FlagNames& search_flags() {
-  static const FlagNames f = {
+  static const FlagNames f = [] {
+    FlagNames n = {
       {"min_size", "--min-size"}, {"max_size", "--max-size"}, {"tie_tolerance_rel", "--tie-tolerance"},
       {"threads", "--threads"}, {"weights", "--weights"}, {"faults", "--faults"},
       {"objective", "--objective"}, {"sensor", "--sensor"}, {"mapping", "--mapping"},
       {"positions", "--positions"}, {"sigma_dps", "--sensor-sigmas"},
       {"reference_face", "--reference-face"}, {"reference_position", "--reference-position"},
       {"platform", "--platform"}, {"max_time_s", "--max-time-s"}};
+    n.insert(isolability_flag_names().begin(), isolability_flag_names().end());
+    return n;
+  }();
   return f;
 }
 
@@ -138,6 +144,7 @@ io::SearchSpec spec_from_flags(const SearchArgs& a) {
   const auto w = parse_number_list(a.weights, "--weights");
   if (w.size() != 3) throw InvalidInput("--weights: expected three numbers wx,wy,wz");
   spec.objective.weights = Eigen::Vector3d(w[0], w[1], w[2]);
+  apply_isolability_flags(a.isolability, spec.objective);
   const int groups = spec.problem.sites.back().group + 1;
   spec.options.min_size = a.min_size;
   spec.options.max_size = a.max_size > 0 ? a.max_size : std::min(optim::kDefaultMaxSize, groups);
@@ -197,7 +204,7 @@ nlohmann::json quantile_json(const optim::Quantile& x) {
   return nlohmann::json{{"lower", num(x.lower)}, {"upper", num(x.upper)}, {"estimate", num(x.estimate)}};
 }
 
-nlohmann::json size_json(const optim::SearchProblem& problem, optim::ObjectiveKind kind,
+nlohmann::json size_json(const optim::SearchProblem& problem, const optim::Objective& objective,
                          const optim::SizeResult& r) {
   nlohmann::json j;
   j["k"] = r.size;
@@ -212,7 +219,7 @@ nlohmann::json size_json(const optim::SearchProblem& problem, optim::ObjectiveKi
   j["q1"] = quantile_json(r.q1);
   j["median"] = quantile_json(r.median);
   j["q3"] = quantile_json(r.q3);
-  if (const auto rms = optim::rms_sigma_dps(kind, r.best.value)) j["best_rms_sigma_dps"] = *rms;
+  if (const auto rms = optim::rms_sigma_dps(objective, r.best.value)) j["best_rms_sigma_dps"] = *rms;
   return j;
 }
 
@@ -226,7 +233,18 @@ nlohmann::json search_json(const io::SearchSpec& spec, const optim::SearchSummar
                     {"sigma_xyz_dps", {sig(0), sig(1), sig(2)}}};
   out["objective"] = {{"kind", optim::to_string(objective.kind)},
                       {"weights", {objective.weights(0), objective.weights(1), objective.weights(2)}},
-                      {"faults", objective.faults}};
+                      {"faults", objective.faults},
+                      {"units", io::objective_units(objective.kind)}};
+  if (objective.isolability) {
+    const optim::IsolabilityTerm& t = *objective.isolability;
+    out["objective"]["isolability"] = {{"metric", optim::to_string(t.metric)}};
+    if (t.limit) out["objective"]["isolability"]["limit"] = *t.limit;
+    if (t.weight) out["objective"]["isolability"]["weight"] = *t.weight;
+  }
+  if (objective.parity_metric() == optim::IsolabilityMetric::kMdf) {
+    out["objective"]["false_alarm_probability"] = objective.false_alarm_probability;
+    out["objective"]["missed_detection_probability"] = objective.missed_detection_probability;
+  }
   out["tie_tolerance_rel"] = spec.options.tie_tolerance_rel;
   out["symmetry_order"] = s.symmetry_order;
   out["inversion"] = s.inversion;
@@ -236,18 +254,20 @@ nlohmann::json search_json(const io::SearchSpec& spec, const optim::SearchSummar
   out["evaluated"] = s.evaluated;
   out["all_tie"] = s.all_tie();
   nlohmann::json sizes = nlohmann::json::array();
-  for (const optim::SizeResult& r : s.by_size) sizes.push_back(size_json(spec.problem, objective.kind, r));
+  for (const optim::SizeResult& r : s.by_size) sizes.push_back(size_json(spec.problem, objective, r));
   out["by_size"] = sizes;
   return out;
 }
 
-std::string size_row(const optim::SearchProblem& problem, optim::ObjectiveKind kind,
+std::string size_row(const optim::SearchProblem& problem, const optim::Objective& objective,
                      const optim::SizeResult& r) {
-  const auto rms = optim::rms_sigma_dps(kind, r.best.value);
+  const auto rms = optim::rms_sigma_dps(objective, r.best.value);
   const std::string ones = rms ? fmt::format("{:10.5f}", *rms) : "";
   std::string what;
   if (!std::isfinite(r.best.value)) {
-    what = "every configuration is singular";
+    what = objective.isolability && objective.isolability->limit
+               ? "no configuration is feasible (singular, or above the isolability limit)"
+               : "every configuration is singular";
   } else if (r.all_tie) {
     what = "ALL TIE: every configuration is optimal";
   } else {
@@ -262,12 +282,24 @@ std::string size_row(const optim::SearchProblem& problem, optim::ObjectiveKind k
 std::string search_text(const io::SearchSpec& spec, const optim::SearchSummary& s,
                         const std::string& out_dir) {
   const optim::ObjectiveKind kind = spec.objective.kind;
-  const std::string unit = kind == optim::ObjectiveKind::kLogDet ? "" : " [(deg/s)^2]";
+  const std::string units = io::objective_units(kind);
+  const std::string unit = units == "1" ? "" : " [" + units + "]";
   std::string text;
   text += fmt::format("exhaustive search: {} ({} sites)\n", spec.problem.description,
                       spec.problem.sites.size());
   text += fmt::format("objective: {}{}; ties: within {:g} relative of the optimum\n",
                       optim::to_string(kind), unit, spec.options.tie_tolerance_rel);
+  if (const auto& t = spec.objective.isolability) {
+    const std::string m = optim::to_string(t->metric);
+    text += t->limit ? fmt::format("isolability: only configurations with {} <= {:g} are feasible; the "
+                                   "others count as singular/excluded\n", m, *t->limit)
+                     : fmt::format("isolability: value = {} + {:g} * {}\n", optim::to_string(kind),
+                                   *t->weight, m);
+  }
+  if (spec.objective.parity_metric() == optim::IsolabilityMetric::kMdf)
+    text += fmt::format("mdf: per sample, P_fa = {:g}, P_md = {:g} (docs/fdi.md)\n",
+                        spec.objective.false_alarm_probability,
+                        spec.objective.missed_detection_probability);
   text += fmt::format("{} configurations, {} evaluated{}, {} threads, {:.2f} s\n", s.configurations,
                       s.evaluated,
                       s.symmetry_order > 1
@@ -278,9 +310,9 @@ std::string search_text(const io::SearchSpec& spec, const optim::SearchSummary& 
   text += "quartiles: nearest rank, exact value within the bracket; shown at its midpoint\n\n";
   text += fmt::format("{:>3} {:>14} {:>12} {:>10} {:>14} {:>11} {:>11} {:>11} {:>12}  {}\n", "k",
                       "configurations", "optimum",
-                      kind == optim::ObjectiveKind::kTrace ? "rms 1-sig" : "", "ties", "Q1",
+                      optim::rms_sigma_dps(spec.objective, 1.0) ? "rms 1-sig" : "", "ties", "Q1",
                       "median", "Q3", "worst", "optimal configuration");
-  for (const optim::SizeResult& r : s.by_size) text += size_row(spec.problem, kind, r);
+  for (const optim::SizeResult& r : s.by_size) text += size_row(spec.problem, spec.objective, r);
   if (s.all_tie()) {
     text += "\nEvery configuration of every size ties with the optimum: no set of faces or "
             "positions is better than another here (for identical isotropic triads H^T H = k I "
@@ -381,7 +413,7 @@ void add_search_command(CLI::App& app) {
                   "mounting positions to try: all, fixed (position 1) or a list like 1,3")
       ->capture_default_str();
   cmd->add_option("--objective", args->objective,
-                  "trace (A-optimal, the thesis's PI), logdet, maxeig, weighted, fault")
+                  "trace (A-optimal, the thesis's PI), logdet, maxeig, weighted, fault; max_cos (isolability), mdf (minimum detectable fault, deg/s)")
       ->capture_default_str();
   cmd->add_option("--weights", args->weights, "per-body-axis weights for --objective weighted")
       ->capture_default_str();
@@ -418,6 +450,7 @@ void add_search_command(CLI::App& app) {
                   "write the optimum of every k as DIR/best_k<k>.yaml (sensor-array YAML); "
                   "created if missing");
   cmd->add_flag("--json", args->json, "print JSON instead of tables");
+  add_isolability_flags(cmd, args->isolability);
   CLI::Option* config = cmd->add_option("--config", args->config,
                                         "YAML file with the search (keys of a study's "
                                         "exhaustive_search run, docs/studies.md); combine only "
@@ -428,7 +461,8 @@ void add_search_command(CLI::App& app) {
                            "--sigma-xyz", "--positions", "--objective", "--weights", "--faults",
                            "--testbed", "--mapping", "--sensor-sigmas", "--tie-tolerance",
                            "--no-symmetry", "--reference-face", "--reference-position",
-                           "--max-time-s"})
+                           "--max-time-s", "--isolability", "--isolability-limit", "--isolability-weight",
+                           "--false-alarm", "--missed-detection"})
     config->excludes(cmd->get_option(flag));
   cmd->get_option("--testbed")->excludes(cmd->get_option("--mapping"));
   reject_renamed_flags(*cmd, {{"--min-k", "--min-size"}, {"--max-k", "--max-size"}});

@@ -60,18 +60,20 @@ def sheet_text(ax):
     return f"ARW {fmt(n, 'deg/rt h')}, BI {fmt(b, 'deg/h')}, RRW {fmt(k, 'deg/h/rt h')}, f3dB {fmt(f, 'Hz')}"
 
 
-def plot_fusion(fusion, path, title):
+def plot_fusion(fusion, path, title, saver=None):
+    """The data-sheet figure of one fusion group; saver(fig, path) writes it (plot_study.py
+    records the figure for its manifest), by default savefig here."""
     cs = curves(fusion)
     if not cs:
         return False
-    fig, axp = plt.subplots(figsize=(8.2, 5.6))
+    fig, axp = plt.subplots(figsize=(8.2, 5.8), layout="constrained")
     for key, label, ax in cs:
         color, short = STYLE[key]
         tau = ax["tau"][()]
         dev = ax["adev_simulated"][()]
         lo, hi = ax["adev_low"][()], ax["adev_high"][()]
         axp.fill_between(tau, lo, hi, color=color, alpha=0.18, linewidth=0)
-        axp.loglog(tau, dev, "o", color=color, markersize=4, label=f"{short}: simulated")
+        axp.loglog(tau, dev, "o", color=color, markersize=4, label=f"{short}: simulated, trial-averaged (68.3 % band)")
         if "adev_predicted" in ax:
             axp.loglog(tau, ax["adev_predicted"][()], "-", color=color, linewidth=1.2, label=f"{short}: predicted ({sheet_text(ax)})")
         bi = scalar(ax, "bias_instability_predicted")
@@ -83,26 +85,37 @@ def plot_fusion(fusion, path, title):
     axp.grid(True, which="both", alpha=0.3)
     axp.set_title(title, fontsize=10)
     axp.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
+    if saver is not None:
+        saver(fig, path)
+        return True
     fig.savefig(path, dpi=110)
     plt.close(fig)
     print(f"wrote {path}")
     return True
 
 
-def plot_study(f, out, study):
-    """Every monte_carlo run of a study file with a data sheet."""
+def _words(name):
+    return name.replace("_", " ")
+
+
+def plot_study(f, out, study, title=None, saver=None):
+    """Every monte_carlo run of a study file with a data sheet. title(study, run name,
+    {swept key: value}) gives the figure's title (plot_study.py: in words with units)."""
     made = []
     runs = f["runs"] if "runs" in f else {}
     for rid in sorted(runs):
         g = runs[rid]
-        if "fusion" not in g:
+        if not isinstance(g.get("fusion"), h5py.Group):   # analytic runs: 'fusion' is the matrix F
             continue
         name = attr(g, "name", rid)
-        sweep = ", ".join(f"{k[len('sweep.'):]}={attr(g, k)}" for k in g.attrs if k.startswith("sweep."))
-        title = f"{study} / {name}" + (f" ({sweep})" if sweep else "") + ": data sheet of the virtual gyro"
+        sweep = {k[len("sweep."):]: float(attr(g, k)) for k in g.attrs if k.startswith("sweep.")}
+        if title is not None:
+            text = title(study, name, sweep)
+        else:
+            sw = ", ".join(f"{k} = {v:g}" for k, v in sweep.items())
+            text = f"{_words(study)}, {_words(name)}" + (f" ({sw})" if sw else "") + ": data sheet of the virtual gyro"
         path = os.path.join(out, f"{study}_datasheet_{rid}.png")
-        if plot_fusion(g["fusion"], path, title):
+        if plot_fusion(g["fusion"], path, text, saver):
             made.append(path)
     return made
 

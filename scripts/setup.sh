@@ -82,12 +82,12 @@ main_job() {
 
 # Regenerates the README figures under results/figures/ (committed).
 figures() {
-  for s in table3 table3_mc planar_pair three_gyro_sine ma_window free_geometry fault_tolerant; do
+  for s in table3 table3_mc planar_pair three_gyro_sine ma_window free_geometry fault_tolerant anisotropic_triads; do
     "$BIN" run "studies/$s.yaml" --out-dir results --quiet >/dev/null
   done
   mkdir -p results/figures
   /usr/bin/python3 scripts/plot_study.py results/table3.h5 results/table3_mc.h5 --out results/figures
-  for s in planar_pair three_gyro_sine ma_window fault_tolerant; do
+  for s in planar_pair three_gyro_sine ma_window fault_tolerant anisotropic_triads; do
     /usr/bin/python3 scripts/plot_study.py "results/$s.h5" --out results/figures
   done
   "$BIN" run studies/fdi_testbed.yaml --out-dir results --quiet >/dev/null

@@ -56,6 +56,10 @@ if(Python3_EXECUTABLE AND TARGET gyroarray)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/plot_fdi_test.sh $<TARGET_FILE:gyroarray>
                    ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_fdi)
   set_tests_properties(plot_fdi_script PROPERTIES LABELS scripts TIMEOUT 120)
+  add_test(NAME plot_study_script
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/plot_study_test.sh $<TARGET_FILE:gyroarray>
+                   ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_study)
+  set_tests_properties(plot_study_script PROPERTIES LABELS scripts TIMEOUT 120)
 endif()
 
 # A downstream project builds against the installed package (examples/downstream).

@@ -726,7 +726,117 @@ Group fusion_group(const FuseResult& result) {
       }
     }
   }
+  if (result.parity) root.groups["parity"] = parity_group(*result.parity);
   return root;
+}
+
+namespace {
+
+std::string sensor_name(const std::vector<std::string>& names, int i) {
+  if (i < 0) return "none";
+  const std::string n = static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : "";
+  return fmt::format("sensor {}{}", i + 1, n.empty() ? "" : " (" + n + ")");
+}
+
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json parity_json(const recorded::ParityCheck& pc, const std::vector<std::string>& names) {
+  nlohmann::json runs = nlohmann::json::array();
+  for (const recorded::ParityAlarmRun& r : pc.runs)
+    runs.push_back({{"first_sample", r.first_sample}, {"last_sample", r.last_sample},
+                    {"first_time_s", finite_or_null(r.first_time_s)}, {"last_time_s", finite_or_null(r.last_time_s)},
+                    {"alarms", r.alarms}, {"peak_statistic", r.peak_statistic},
+                    {"blamed_sensor", r.blamed_sensor + 1}, {"blamed_name", sensor_name(names, r.blamed_sensor)},
+                    {"blamed_alarms", r.blamed_alarms}});
+  std::vector<std::uint64_t> blamed = pc.blamed_by_sensor;
+  return {{"test", pc.test}, {"sensors", pc.sensors}, {"rows", pc.rows}, {"parity_dof", pc.parity_dof},
+          {"window_samples", pc.window_samples}, {"threshold", pc.threshold},
+          {"false_alarm_design", pc.false_alarm_design}, {"decisions", pc.decisions}, {"alarms", pc.alarms},
+          {"alarm_rate", {{"rate", finite_or_null(pc.alarm_rate.rate)}, {"low", finite_or_null(pc.alarm_rate.low)},
+                          {"high", finite_or_null(pc.alarm_rate.high)}, {"independent_decisions", pc.alarm_rate.trials},
+                          {"method", pc.alarm_rate.method}}},
+          {"blamed_by_sensor", blamed}, {"runs_total", pc.runs_total}, {"runs", runs},
+          {"max_abs_cos", finite_or_null(pc.max_abs_cos)}, {"notes", pc.notes}};
+}
+
+}  // namespace
+
+std::string parity_json_text(const recorded::ParityCheck& parity, const std::vector<std::string>& names) {
+  return parity_json(parity, names).dump();
+}
+
+std::string parity_table(const recorded::ParityCheck& pc, const std::vector<std::string>& names) {
+  std::string t = fmt::format(
+      "parity test on all {} sensors ({} rows, {} parity dof): {} test{}, threshold {:.6g}, design "
+      "false-alarm rate {:.3g} per decision; largest |cos| between two rows' signatures {:.4g}\n",
+      pc.sensors, pc.rows, pc.parity_dof, pc.test,
+      pc.test == "window" ? fmt::format(" over W = {} samples", pc.window_samples) : std::string(),
+      pc.threshold, pc.false_alarm_design, pc.max_abs_cos);
+  t += fmt::format("  decisions {}, alarms {}", pc.decisions, pc.alarms);
+  if (pc.alarm_rate.trials > 0)
+    t += fmt::format(": rate {:.4g}, 95 % interval [{:.4g}, {:.4g}] ({})", pc.alarm_rate.rate,
+                     pc.alarm_rate.low, pc.alarm_rate.high, pc.alarm_rate.method);
+  else
+    t += fmt::format(" (no interval: {})", pc.alarm_rate.method);
+  t += "\n";
+  if (pc.alarms > 0) {
+    t += "  alarms blamed on:";
+    for (std::size_t i = 0; i < pc.blamed_by_sensor.size(); ++i)
+      if (pc.blamed_by_sensor[i] > 0)
+        t += fmt::format(" {}: {};", sensor_name(names, static_cast<int>(i)), pc.blamed_by_sensor[i]);
+    t.back() = '\n';
+    t += fmt::format("  alarm runs: {}{}\n", pc.runs_total,
+                     pc.runs.size() < pc.runs_total ? fmt::format(" (the first {} listed)", pc.runs.size())
+                                                    : std::string());
+    for (const recorded::ParityAlarmRun& r : pc.runs) {
+      const std::string when = std::isfinite(r.first_time_s)
+                                   ? fmt::format(" (t {:.6g} to {:.6g} s)", r.first_time_s, r.last_time_s)
+                                   : std::string();
+      t += fmt::format("    samples {}-{}{}: {} alarm(s), peak statistic {:.4g}, blamed {} ({} of them)\n",
+                       r.first_sample, r.last_sample, when, r.alarms, r.peak_statistic,
+                       sensor_name(names, r.blamed_sensor), r.blamed_alarms);
+    }
+  }
+  for (const std::string& n : pc.notes) t += "  note: " + n + "\n";
+  return t;
+}
+
+Group parity_group(const recorded::ParityCheck& pc) {
+  Group g;
+  g.attributes["test"] = pc.test;
+  g.attributes["alarm_rate_method"] = pc.alarm_rate.method;
+  std::string notes;
+  for (const std::string& n : pc.notes) notes += (notes.empty() ? "" : "\n") + n;
+  g.attributes["notes"] = notes;
+  g.numbers["sensors"] = pc.sensors;
+  g.numbers["rows"] = pc.rows;
+  g.numbers["parity_dof"] = pc.parity_dof;
+  g.numbers["window_samples"] = pc.window_samples;
+  g.numbers["threshold"] = pc.threshold;
+  g.numbers["false_alarm_design"] = pc.false_alarm_design;
+  g.numbers["decisions"] = static_cast<double>(pc.decisions);
+  g.numbers["alarms"] = static_cast<double>(pc.alarms);
+  g.numbers["alarm_rate"] = pc.alarm_rate.rate;
+  g.numbers["alarm_rate_low"] = pc.alarm_rate.low;
+  g.numbers["alarm_rate_high"] = pc.alarm_rate.high;
+  g.numbers["max_abs_cos"] = pc.max_abs_cos;
+  g.numbers["runs_total"] = static_cast<double>(pc.runs_total);
+  std::vector<double> blamed(pc.blamed_by_sensor.begin(), pc.blamed_by_sensor.end());
+  g.datasets["blamed_by_sensor"] = Dataset::vector(blamed, "1", "alarms per recording (sensor order)");
+  std::vector<double> first, last, count, peak, who;
+  for (const recorded::ParityAlarmRun& r : pc.runs) {
+    first.push_back(static_cast<double>(r.first_sample));
+    last.push_back(static_cast<double>(r.last_sample));
+    count.push_back(static_cast<double>(r.alarms));
+    peak.push_back(r.peak_statistic);
+    who.push_back(r.blamed_sensor + 1);
+  }
+  g.datasets["run_first_sample"] = Dataset::vector(first, "1", "0-based fused sample");
+  g.datasets["run_last_sample"] = Dataset::vector(last, "1", "0-based fused sample");
+  g.datasets["run_alarms"] = Dataset::vector(count, "1");
+  g.datasets["run_peak_statistic"] = Dataset::vector(peak, "1");
+  g.datasets["run_blamed_sensor"] = Dataset::vector(who, "1", "1-based recording");
+  return g;
 }
 
 void write_fusion_hdf5(const std::string& path, const FuseResult& result) {

@@ -41,6 +41,12 @@ const Renamed& renamed_optimize_keys() {
 /// the run.
 [[noreturn]] void fail_at(const YNode& run, const FieldError& e) {
   if (run.has(e.field())) run[e.field()].fail(e.reason());
+  const std::size_t dot = e.field().find('.');
+  if (dot != std::string::npos) {  // "isolability.limit"
+    const YNode parent = run[e.field().substr(0, dot)];
+    if (parent.defined() && parent.is_map() && parent.has(e.field().substr(dot + 1)))
+      parent[e.field().substr(dot + 1)].fail(e.reason());
+  }
   if (run.has("mapping") && run["mapping"].is_map() && run["mapping"].has(e.field()))
     run["mapping"][e.field()].fail(e.reason());
   run.fail(e.what());
@@ -102,11 +108,31 @@ optim::SearchProblem build_problem(const YNode& run, const optim::SearchSetup& s
 
 optim::Objective parse_objective(const YNode& run) {
   optim::Objective obj;
-  const std::string kind =
-      run.get_choice("objective", {"trace", "logdet", "maxeig", "weighted", "fault"}, "trace");
+  const std::string kind = run.get_choice(
+      "objective", {"trace", "logdet", "maxeig", "weighted", "fault", "max_cos", "mdf"}, "trace");
   obj.kind = optim::objective_kind_from_string(kind);
   if (run.has("weights")) obj.weights = run["weights"].as_vector3();
   obj.faults = int_in_range(run, "faults", 1, 1, optim::kMaxFaults);
+  if (run.has("isolability")) {
+    const YNode iso = run["isolability"];
+    if (!iso.is_map()) iso.fail("expected a map: {metric: max_cos|mdf, limit: X} or {metric, weight: W}");
+    iso.expect_keys({"metric", "limit", "weight"});
+    optim::IsolabilityTerm t;
+    t.metric = iso.get_choice("metric", {"max_cos", "mdf"}, "max_cos") == "mdf"
+                   ? optim::IsolabilityMetric::kMdf
+                   : optim::IsolabilityMetric::kMaxCos;
+    if (iso.has("limit")) t.limit = iso["limit"].as_double();
+    if (iso.has("weight")) t.weight = iso["weight"].as_double();
+    obj.isolability = t;
+  }
+  obj.false_alarm_probability = run.get_double("false_alarm_probability", obj.false_alarm_probability);
+  obj.missed_detection_probability =
+      run.get_double("missed_detection_probability", obj.missed_detection_probability);
+  const bool mdf = obj.parity_metric() == optim::IsolabilityMetric::kMdf;
+  for (const char* key : {"false_alarm_probability", "missed_detection_probability"})
+    if (run.has(key) && !mdf)
+      run[key].fail("applies only to a minimum detectable fault (objective: mdf, or "
+                    "isolability: {metric: mdf, ...})");
   try {
     obj.validate();
   } catch (const FieldError& e) {
@@ -116,7 +142,8 @@ optim::Objective parse_objective(const YNode& run) {
 }
 
 std::string objective_units(optim::ObjectiveKind k) {
-  return k == optim::ObjectiveKind::kLogDet ? "1" : "(deg/s)^2";
+  if (k == optim::ObjectiveKind::kMdf) return "deg/s";
+  return k == optim::ObjectiveKind::kLogDet || k == optim::ObjectiveKind::kMaxCos ? "1" : "(deg/s)^2";
 }
 
 optim::SearchSetup parse_search_setup(const YNode& run) {
@@ -168,7 +195,8 @@ optim::SearchProblem parse_search_problem(const YNode& run) {
 const std::vector<std::string>& search_spec_keys() {
   static const std::vector<std::string> keys = {
       "platform", "sensor", "sigma_dps", "positions", "mapping", "min_size", "max_size",
-      "objective", "weights", "faults", "tie_tolerance_rel", "symmetry", "reference_face",
+      "objective", "weights", "faults", "isolability", "false_alarm_probability",
+      "missed_detection_probability", "tie_tolerance_rel", "symmetry", "reference_face",
       "reference_position", "max_time_s"};
   return keys;
 }
@@ -204,7 +232,7 @@ SearchSpec parse_search_spec(const YNode& run) {
 const std::vector<std::string>& optimize_spec_keys() {
   static const std::vector<std::string> keys = {
       "n", "sensor", "sigma_dps", "sigmas_dps", "dimension", "fixed", "objective", "weights",
-      "faults", "algorithm", "starts", "max_evaluations", "polish", "min_elevation_deg",
+      "faults", "isolability", "false_alarm_probability", "missed_detection_probability", "algorithm", "starts", "max_evaluations", "polish", "min_elevation_deg",
       "max_elevation_deg", "min_axis_angle_deg"};
   return keys;
 }

@@ -151,6 +151,14 @@ struct Context {
   std::vector<std::vector<int>> losses;
   std::vector<std::pair<int, int>> pairs;
   double cos2_min = 0.0;
+  // Isolability (Objective::uses_parity): the figure's smooth terms as NLopt constraints.
+  bool parity = false;            ///< the objective uses an isolability figure
+  bool parity_alone = false;      ///< the objective is the figure (max_cos, mdf)
+  bool parity_epigraph = false;   ///< variables [x, t]: terms <= t^2; value t or base + w t
+  bool parity_limit = false;      ///< constraint form carried by NLopt: terms <= limit^2
+  unsigned parity_terms = 0;      ///< pairs (max_cos) or rows (mdf)
+  Objective base;                 ///< the objective without its isolability term
+  Objective plain;                ///< what objective_cb evaluates outside the epigraph
   int evaluations = 0;
   double best_value = kInf;
   std::vector<double> best_x;
@@ -191,8 +199,24 @@ double objective_cb(unsigned n, const double* x, double* grad, void* data) {
   }
   const AxisSet set = axes_at(*c.problem, x);
   std::vector<Eigen::Vector3d> g;
-  double v = axes_objective(c.problem->objective, set.axes, dim_of(*c.problem),
-                            grad ? &g : nullptr);
+  if (c.parity_epigraph) {
+    track(c, x);
+    const double w = c.parity_alone ? 1.0 : *c.problem->objective.isolability->weight;
+    double v = w * x[n - 1];
+    if (grad) std::fill(grad, grad + n, 0.0);
+    if (!c.parity_alone) {
+      const double b = axes_objective(c.base, set.axes, dim_of(*c.problem), grad ? &g : nullptr);
+      if (!std::isfinite(b)) {
+        if (grad) std::fill(grad, grad + n, 0.0);
+        return kSingularPenalty;
+      }
+      if (grad) chain(set, g, grad, c.n);
+      v += b;
+    }
+    if (grad) grad[n - 1] = w;
+    return v;
+  }
+  double v = axes_objective(c.plain, set.axes, dim_of(*c.problem), grad ? &g : nullptr);
   if (!std::isfinite(v)) {
     if (grad) std::fill(grad, grad + n, 0.0);
     return kSingularPenalty;
@@ -258,6 +282,26 @@ void angle_cb(unsigned m, double* result, unsigned n, const double* x, double* g
       g[a] = 2.0 * d * set.axes[b].direction;
       g[b] = 2.0 * d * set.axes[a].direction;
       chain(set, g, row, c.n);
+    }
+  }
+}
+
+/// The isolability figure's terms (cos^2 of each row pair, or MDF^2 of each row) minus
+/// t^2 (epigraph) or limit^2 (constraint form): all <= 0 <=> figure <= t or limit.
+void parity_cb(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Context& c = *static_cast<Context*>(data);
+  const GeometryProblem& p = *c.problem;
+  const AxisSet set = axes_at(p, x);
+  const ParityTerms terms =
+      parity_terms(p.objective, *p.objective.parity_metric(), set.axes, dim_of(p), grad != nullptr);
+  const double bound = c.parity_epigraph ? x[n - 1] : *p.objective.isolability->limit;
+  for (unsigned j = 0; j < m; ++j) {
+    result[j] = terms.values[j] - bound * bound;
+    if (grad) {
+      double* row = grad + static_cast<std::size_t>(j) * n;
+      chain(set, terms.gradients[j], row, c.n);
+      for (unsigned i = static_cast<unsigned>(c.n); i < n; ++i) row[i] = 0.0;
+      if (c.parity_epigraph) row[n - 1] = -2.0 * bound;
     }
   }
 }
@@ -379,6 +423,13 @@ RunOutcome run_nlopt(Context& c, Algorithm algorithm, std::vector<double> x,
   const bool global = is_global(algorithm);
   const bool fault = p.objective.kind == ObjectiveKind::kFaultTolerant;
   c.epigraph = fault && supports_constraints(algorithm) && !global;
+  c.parity_epigraph = c.parity && (c.parity_alone || p.objective.isolability->weight) &&
+                      supports_constraints(algorithm) && !global;
+  c.parity_limit = c.parity && !c.parity_alone && p.objective.isolability->limit &&
+                   supports_constraints(algorithm);
+  // Outside the epigraph objective_cb evaluates the objective as is, except that a limit
+  // NLopt carries as constraints is left to them (an infeasible start would be +inf).
+  c.plain = c.parity_limit ? c.base : p.objective;
   const int before = c.evaluations;
   RunOutcome out;
   try {
@@ -386,8 +437,23 @@ RunOutcome run_nlopt(Context& c, Algorithm algorithm, std::vector<double> x,
     if (c.epigraph) {
       // t starts at the current worst value.
       const AxisSet set = axes_at(p, x.data());
-      double t0 = axes_objective(p.objective, set.axes, dim_of(p));
+      double t0 = axes_objective(c.base, set.axes, dim_of(p));
       if (!std::isfinite(t0)) t0 = kSingularPenalty;
+      x.push_back(t0 * (1.0 + 1e-9));
+      b.lo.push_back(0.0);
+      b.hi.push_back(HUGE_VAL);
+    }
+    if (c.parity_epigraph) {
+      // t starts at the current figure (a finite stand-in when it has none).
+      const AxisSet set = axes_at(p, x.data());
+      Objective figure = p.objective;
+      if (!c.parity_alone) {
+        figure.isolability.reset();
+        figure.kind = *p.objective.parity_metric() == IsolabilityMetric::kMdf ? ObjectiveKind::kMdf
+                                                                              : ObjectiveKind::kMaxCos;
+      }
+      double t0 = axes_objective(figure, set.axes, dim_of(p));
+      if (!std::isfinite(t0)) t0 = std::sqrt(kUncheckedTerm);
       x.push_back(t0 * (1.0 + 1e-9));
       b.lo.push_back(0.0);
       b.hi.push_back(HUGE_VAL);
@@ -410,6 +476,9 @@ RunOutcome run_nlopt(Context& c, Algorithm algorithm, std::vector<double> x,
     }
     if (!c.pairs.empty()) {
       opt.add_inequality_mconstraint(angle_cb, &c, std::vector<double>(c.pairs.size(), 1e-12));
+    }
+    if (c.parity_epigraph || c.parity_limit) {
+      opt.add_inequality_mconstraint(parity_cb, &c, std::vector<double>(c.parity_terms, 1e-12));
     }
     opt.set_ftol_rel(o.ftol_rel);
     opt.set_xtol_rel(o.xtol_rel);
@@ -606,6 +675,15 @@ Context make_context(const GeometryProblem& problem) {
   const int total_sensors = static_cast<int>(problem.free.size() + problem.fixed.size());
   if (problem.objective.kind == ObjectiveKind::kFaultTolerant)
     c.losses = core::k_subsets(total_sensors, problem.objective.faults);
+  c.plain = c.base = problem.objective;
+  c.base.isolability.reset();
+  if (const std::optional<IsolabilityMetric> metric = problem.objective.parity_metric()) {
+    c.parity = true;
+    c.parity_alone = !problem.objective.isolability;
+    std::vector<double> x0(static_cast<std::size_t>(c.n), 0.0);
+    const unsigned m = static_cast<unsigned>(axes_at(problem, x0.data()).axes.size());
+    c.parity_terms = *metric == IsolabilityMetric::kMaxCos ? m * (m - 1) / 2 : m;
+  }
   if (problem.min_axis_angle_deg > 0.0) {
     const double cm = std::cos(deg_to_rad(problem.min_axis_angle_deg));
     c.cos2_min = cm * cm;
@@ -636,7 +714,7 @@ BestPoint run_starts(Context& c, const OptimizeOptions& options, OptimizeResult&
                                     : options.max_evaluations,
                              options.seed);
     if (global && options.polish && !c.best_x.empty()) {
-      const Algorithm local = (c.pairs.empty() && problem.objective.kind !=
+      const Algorithm local = (c.pairs.empty() && !c.parity && problem.objective.kind !=
                                                       ObjectiveKind::kFaultTolerant)
                                   ? Algorithm::kLbfgs
                                   : Algorithm::kSlsqp;
@@ -727,7 +805,14 @@ void fill_checks(const Context& c, const std::vector<double>& x, OptimizeResult&
     out.smallest_axis_angle_deg = smallest;
     out.min_angle_violation_deg = std::max(0.0, problem.min_axis_angle_deg - smallest);
   }
-  if (problem.objective.kind == ObjectiveKind::kTrace) {
+  if (const std::optional<IsolabilityMetric> metric = problem.objective.parity_metric()) {
+    Objective figure = problem.objective;
+    figure.isolability.reset();
+    figure.kind = *metric == IsolabilityMetric::kMdf ? ObjectiveKind::kMdf : ObjectiveKind::kMaxCos;
+    out.isolability_figure = axes_objective(figure, set.axes, dim_of(problem));
+    if (!c.parity_alone) out.precision_value = axes_objective(c.base, set.axes, dim_of(problem));
+  }
+  if (problem.objective.kind == ObjectiveKind::kTrace && !problem.objective.uses_parity()) {
     double sum_w = 0.0;
     for (const WeightedAxis& a : set.axes) sum_w += a.weight;
     const double d = static_cast<double>(dim_of(problem));
@@ -746,6 +831,15 @@ void validate_optimization(const GeometryProblem& problem, const OptimizeOptions
                      "needs an algorithm with inequality constraints (slsqp, mma or isres), not " +
                          to_string(options.algorithm));
   }
+  const Objective& obj = problem.objective;
+  if (obj.isolability && obj.isolability->limit && !supports_constraints(options.algorithm))
+    throw FieldError("isolability.limit",
+                     "needs an algorithm with inequality constraints (slsqp, mma or isres), not " +
+                         to_string(options.algorithm));
+  if (obj.isolability && obj.isolability->weight && obj.kind == ObjectiveKind::kFaultTolerant)
+    throw FieldError("isolability.weight",
+                     "a weighted sum with the fault objective is not offered by the optimiser "
+                     "(both need an epigraph); use isolability.limit");
   const int total_sensors = static_cast<int>(problem.free.size() + problem.fixed.size());
   if (problem.objective.kind == ObjectiveKind::kFaultTolerant &&
       problem.objective.faults >= total_sensors)

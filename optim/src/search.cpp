@@ -130,6 +130,8 @@ constexpr double kSiteZeroVisitsPerSecond = 1.0e8;
 constexpr double kCanonicalVisitsPerSecond = 4.0e7;
 /// Cost of one evaluation relative to the trace's closed form (measured: 18x).
 constexpr double kMaxEigenvalueCost = 20.0;
+/// Cost of an isolability figure per pair of rows, relative to the trace's closed form.
+constexpr double kParityCostPerPair = 0.1;  // measured 0.06 (max_cos, 24 rows)
 
 /// "2.1 h", "16 years": a duration a reader can weigh.
 std::string human_duration(double s) {
@@ -257,6 +259,13 @@ SearchEstimate estimate_search(const SearchProblem& problem, const Objective& ob
     if (objective.kind == ObjectiveKind::kMaxEigenvalue) each = kMaxEigenvalueCost;
     if (objective.kind == ObjectiveKind::kFaultTolerant)
       each = k > objective.faults ? std::max(1.0, static_cast<double>(core::binomial(k, objective.faults))) : 1.0;
+    if (objective.uses_parity()) {
+      // The rows' pairs on top (parity_figure): rows = k times the sites' mean row count.
+      double rows = 0.0;
+      for (const Site& site : problem.sites) rows += site.sensor_model.axis_count();
+      rows *= k / n;
+      each += kParityCostPerPair * rows * rows / 2.0;
+    }
     est.configurations += all;
     est.enumerated += visits;
     cost += visits * each;
@@ -306,6 +315,21 @@ SearchPlan::SearchPlan(SearchProblem problem, const Objective& objective,
   for (int i = 0; i < 3; ++i) im->weights[i] = objective_.weights(i);
   im->faults = objective_.faults;
   im->tol = options_.tie_tolerance_rel;
+  if (const std::optional<IsolabilityMetric> metric = objective_.parity_metric()) {
+    im->parity = true;
+    im->parity_metric = *metric;
+    if (objective_.isolability) {
+      im->parity_limit = objective_.isolability->limit.value_or(0.0);
+      im->parity_weight = objective_.isolability->weight.value_or(0.0);
+    }
+    // The value depends on the rows, not only on J: equal J are not equal values.
+    im->all_tie_sites = false;
+    int most_rows = 0;
+    for (const auto& rows : im->site_whitened_axes) most_rows += static_cast<int>(rows.size());
+    for (int m = 0; m <= most_rows; ++m)
+      im->mdf_lambda_by_rows.push_back(*metric == IsolabilityMetric::kMdf ? mdf_noncentrality(objective_, m - 3)
+                                                                          : 0.0);
+  }
   symmetry_order_ = apply_symmetry(*im, choose_symmetry(problem_, objective_, options_));
   count_configurations(*im);
   plan_units(*im);
@@ -427,7 +451,7 @@ SizeResult size_result(const Impl& im, int size, const Accumulator& A,
   r.worst = {A.worst, report(A.max)};
   const std::uint64_t ties = recounted ? *recounted : A.window_ties();
   r.ties = A.min < kInf ? scale(ties) : r.configurations;
-  r.all_tie = r.ties == r.configurations;
+  r.all_tie = A.min < kInf && r.ties == r.configurations;  // all singular is no tie
   const std::uint64_t finite = A.count - A.singular;
   // Sums in unit order, so they do not depend on threads or on how units were split.
   double sum = 0.0;
@@ -481,8 +505,9 @@ SearchSummary SearchPlan::finalize(const SearchPartial& all) const {
   return out;
 }
 
-std::optional<double> rms_sigma_dps(ObjectiveKind kind, double value) {
-  if (kind != ObjectiveKind::kTrace || !std::isfinite(value)) return std::nullopt;
+std::optional<double> rms_sigma_dps(const Objective& objective, double value) {
+  if (objective.kind != ObjectiveKind::kTrace || !std::isfinite(value)) return std::nullopt;
+  if (objective.isolability && objective.isolability->weight) return std::nullopt;
   return std::sqrt(value / 3.0);
 }
 

@@ -65,7 +65,9 @@ double spectrum_score(const Impl& im, ObjectiveKind kind, const geometry::Inform
     case ObjectiveKind::kLogDet: return 1.0 / lam.prod();
     case ObjectiveKind::kMaxEigenvalue: return 1.0 / lam(0);
     case ObjectiveKind::kTrace:
-    case ObjectiveKind::kFaultTolerant: break;
+    case ObjectiveKind::kFaultTolerant:
+    case ObjectiveKind::kMaxCos:  // the trace stands in for "observable" (with_parity)
+    case ObjectiveKind::kMdf: break;
   }
   return lam.cwiseInverse().sum();
 }
@@ -167,12 +169,61 @@ class Walker {
   /// The score of `sites[0..size)` with information J: the closed form on the fast path,
   /// the SVD of its whitened axes otherwise.
   double evaluate(const Sym6& J, const int* sites, int size) const {
+    const double v = evaluate_precision(J, sites, size);
+    return im_.parity ? with_parity(v, J, sites, size) : v;
+  }
+
+  /// The isolability figure of `sites` (parity_figure on their whitened rows) as the
+  /// objective, or as a constraint or weighted-sum term on the precision value v.
+  double with_parity(double v, const Sym6& J, const int* sites, int size) const {
+    if (!(v < kInf)) return kInf;
+    Eigen::Matrix3d P;
+    const Minors mn = minors(J);
+    if (mn.well_conditioned()) {
+      P << mn.m00, J.xz * J.yz - J.xy * J.zz, J.xy * J.yz - J.xz * J.yy,  //
+          0.0, mn.m11, J.xy * J.xz - J.xx * J.yz,                          //
+          0.0, 0.0, mn.m22;
+      P(1, 0) = P(0, 1), P(2, 0) = P(0, 2), P(2, 1) = P(1, 2);
+      P /= mn.det;
+    } else {
+      int rows = 0;
+      for (int i = 0; i < size; ++i) rows += static_cast<int>(im_.site_whitened_axes[static_cast<std::size_t>(sites[i])].size());
+      Eigen::MatrixXd W(rows, 3);
+      int r = 0;
+      for (int i = 0; i < size; ++i)
+        for (const Eigen::Vector3d& a : im_.site_whitened_axes[static_cast<std::size_t>(sites[i])])
+          W.row(r++) = a.transpose();
+      const geometry::InformationSpectrum spec = geometry::information_spectrum(W);
+      if (!spec.observable) return kInf;
+      P = spec.covariance();
+    }
+    const Eigen::Vector3d* rows[kMaxRows];
+    int m = 0;
+    for (int i = 0; i < size; ++i)
+      for (const Eigen::Vector3d& a : im_.site_whitened_axes[static_cast<std::size_t>(sites[i])])
+        if (m < kMaxRows) rows[m++] = &a;
+    const double figure = parity_figure(im_.parity_metric, rows, m, P,
+                                        im_.mdf_lambda_by_rows[static_cast<std::size_t>(m)]);
+    if constexpr (K == ObjectiveKind::kMaxCos || K == ObjectiveKind::kMdf) {
+      return figure;
+    } else {
+      if (im_.parity_limit > 0.0) return within_limit(figure, im_.parity_limit) ? v : kInf;
+      return figure < kInf ? v + im_.parity_weight * figure : kInf;
+    }
+  }
+  /// Most rows of one configuration (kMaxSearchSize triads).
+  static constexpr int kMaxRows = 3 * kMaxSearchSize;
+
+  /// The precision part of the score (for an isolability kind: the trace, finite exactly
+  /// when J is observable).
+  double evaluate_precision(const Sym6& J, const int* sites, int size) const {
     if constexpr (K == ObjectiveKind::kFaultTolerant) {
       return worst_after_losses(J, sites, size);
     } else {
       const Minors m = minors(J);
       if (!m.well_conditioned()) return stable_score(im_, K, sites, size);
-      if constexpr (K == ObjectiveKind::kTrace) {
+      if constexpr (K == ObjectiveKind::kTrace || K == ObjectiveKind::kMaxCos ||
+                    K == ObjectiveKind::kMdf) {
         return trace_inverse(m);
       } else if constexpr (K == ObjectiveKind::kWeightedTrace) {
         return weighted_trace_inverse(m, im_.weights);
@@ -305,7 +356,7 @@ class Walker {
   /// The last level: every site from `first` on completes a configuration.
   void leaves(const Sym6& J, int size, int first) {
     const int n = im_.n_sites;
-    if constexpr (K == ObjectiveKind::kTrace) {
+    if (K == ObjectiveKind::kTrace && !im_.parity) {
       // Evaluate the whole level in one vectorisable loop, then record.
       const double* sxx = im_.site_info_soa[0].data();
       const double* sxy = im_.site_info_soa[1].data();
@@ -565,8 +616,10 @@ class Walker {
       ++n;
     }
     const bool rec = child >= im_.min_size;
+    constexpr bool kTraceKind = K == ObjectiveKind::kTrace;
+    const bool fast = kTraceKind && !im_.parity;
     if (rec) {
-      if constexpr (K == ObjectiveKind::kTrace) {
+      if (fast) {
         double m2s[64], dets[64];
         for (int i = 0; i < n; ++i) {
           const Minors m = minors(kids[i].J);
@@ -578,7 +631,7 @@ class Walker {
       for (int i = 0; i < n; ++i) {
         cfg_[size] = kids[i].u;
         double v = 0.0;
-        if constexpr (K == ObjectiveKind::kTrace) {
+        if (fast) {
           v = vals[i] == vals[i] ? vals[i] : stable_score(im_, K, cfg_, child);
         } else {
           v = evaluate(kids[i].J, cfg_, child);
@@ -621,7 +674,7 @@ class Walker {
       us[n] = u;
       stabs[n++] = stab;
     }
-    if constexpr (K == ObjectiveKind::kTrace) {
+    if (K == ObjectiveKind::kTrace && !im_.parity) {
       // The fast path's closed form, exactly as minors() and trace_inverse() compute it,
       // in loops without branches (vectorisable); the conditioning test comes per record.
       for (int i = 0; i < n; ++i) {
@@ -679,13 +732,12 @@ class Walker {
   double leaf_value(int i, int size, const double* xx, const double* xy, const double* xz,
                     const double* yy, const double* yz, const double* zz, const double* m2s,
                     const double* dets, const double* ts, const double* vals) const {
-    if constexpr (K == ObjectiveKind::kTrace) {
+    if (K == ObjectiveKind::kTrace && !im_.parity) {
       if (well_conditioned(dets[i], m2s[i], ts[i])) return vals[i];
       return stable_score(im_, K, cfg_, size + 1);
-    } else {
-      (void)m2s, (void)dets, (void)ts, (void)vals;
-      return evaluate(Sym6{xx[i], xy[i], xz[i], yy[i], yz[i], zz[i]}, cfg_, size + 1);
     }
+    (void)m2s, (void)dets, (void)ts, (void)vals;
+    return evaluate(Sym6{xx[i], xy[i], xz[i], yy[i], yz[i], zz[i]}, cfg_, size + 1);
   }
 
   /// Records the representative cfg_[0..size) = S, weighted by its orbit's size. Near a
@@ -847,6 +899,8 @@ bool dispatch(const WalkJob& job) {
       return run_units<ObjectiveKind::kWeightedTrace, kCountOnly>(job);
     case ObjectiveKind::kFaultTolerant:
       return run_units<ObjectiveKind::kFaultTolerant, kCountOnly>(job);
+    case ObjectiveKind::kMaxCos: return run_units<ObjectiveKind::kMaxCos, kCountOnly>(job);
+    case ObjectiveKind::kMdf: return run_units<ObjectiveKind::kMdf, kCountOnly>(job);
   }
   return false;
 }

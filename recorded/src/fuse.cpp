@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <gyroarray/core/errors.hpp>
+#include <gyroarray/fdi/geometry_metrics.hpp>
 #include <gyroarray/geometry/array.hpp>
 #include <gyroarray/geometry/platform.hpp>
 #include <gyroarray/recorded/sync.hpp>
@@ -95,6 +96,10 @@ double FuseOptions::variance_factor(std::int64_t epochs) const {
 }
 
 void FuseOptions::validate() const {
+  if (parity) {
+    parity->validate();
+    if (parity_max_listed < 0) throw InvalidInput("parity_max_listed: expected >= 0");
+  }
   if (!(rate_hz >= 0.0) || !std::isfinite(rate_hz)) throw InvalidInput("rate_hz: expected >= 0 Hz (0 = unknown)");
   if (!record_mean) {
     if (bias.method == sim::BiasMethod::kCalibrationWindow) {
@@ -425,6 +430,95 @@ void fuse_size(const optim::SearchProblem& problem, const optim::SizeResult& sr,
   res.fused_rate_dps.push_back(std::move(fused));
 }
 
+/// The parity test over every recorded sensor: the array of all sites (one per
+/// recording) with the measured noise times the bias removal's white-noise factor.
+ParityCheck parity_check(const optim::SearchProblem& problem,
+                         const std::vector<std::vector<const std::vector<double>*>>& channels,
+                         const FuseOptions& options, const FuseResult& res) {
+  const fdi::DetectorOptions& dopt = *options.parity;
+  std::vector<geometry::Sensor> sensors(channels.size());
+  for (const optim::Site& site : problem.sites) sensors[static_cast<std::size_t>(site.sensor)] = site.sensor_model;
+  const geometry::SensorArray array(sensors);
+  const Eigen::MatrixXd R = res.variance_factor * array.R();
+  fdi::FaultDetector detector(sim::parity_space_of(array, R), dopt);
+  ParityCheck pc;
+  pc.test = sim::to_string(dopt.test);
+  pc.sensors = array.sensor_count();
+  pc.rows = array.rows();
+  pc.parity_dof = detector.space().parity_dof();
+  pc.window_samples = dopt.test == fdi::DetectionTest::kSlidingWindow ? dopt.window_samples : 1;
+  pc.threshold = detector.threshold();
+  pc.false_alarm_design = dopt.test == fdi::DetectionTest::kCusum ? 1.0 / dopt.cusum_target_arl0_samples
+                                                                  : dopt.false_alarm_probability;
+  pc.max_abs_cos = fdi::most_similar_signatures(detector.space()).max_abs_cos;
+  pc.blamed_by_sensor.assign(static_cast<std::size_t>(pc.sensors), 0);
+  const auto& rows = array.row_index();
+  auto time_of = [&](std::int64_t t) {
+    return res.time_s.empty() ? std::nan("") : res.time_s[static_cast<std::size_t>(t)];
+  };
+  Eigen::VectorXd m(pc.rows);
+  std::uint64_t independent = 0, independent_alarms = 0;
+  std::optional<ParityAlarmRun> run;
+  std::vector<std::uint64_t> run_blame(static_cast<std::size_t>(pc.sensors), 0);
+  auto close_run = [&] {
+    if (!run) return;
+    const auto top = std::max_element(run_blame.begin(), run_blame.end());
+    run->blamed_sensor = static_cast<int>(top - run_blame.begin());
+    run->blamed_alarms = *top;
+    ++pc.runs_total;
+    if (static_cast<int>(pc.runs.size()) < options.parity_max_listed) pc.runs.push_back(*run);
+    run.reset();
+    std::fill(run_blame.begin(), run_blame.end(), 0);
+  };
+  for (std::int64_t t = 0; t < static_cast<std::int64_t>(res.samples); ++t) {
+    for (int r = 0; r < pc.rows; ++r) {
+      const auto [i, j] = rows[static_cast<std::size_t>(r)];
+      m(r) = (*channels[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)])[static_cast<std::size_t>(t)];
+    }
+    const fdi::DetectionStep step = detector.update(m);
+    if (!step.ready) continue;
+    const bool counted = dopt.test == fdi::DetectionTest::kPerSample ||
+                         (dopt.test == fdi::DetectionTest::kSlidingWindow &&
+                          pc.decisions % static_cast<std::uint64_t>(pc.window_samples) == 0);
+    ++pc.decisions;
+    independent += counted;
+    if (!step.alarm) {
+      if (run && t > run->last_sample + 1) close_run();
+      continue;
+    }
+    ++pc.alarms;
+    independent_alarms += counted;
+    const int blamed = step.suspect_row >= 0 ? rows[static_cast<std::size_t>(step.suspect_row)].first : -1;
+    if (blamed >= 0) ++pc.blamed_by_sensor[static_cast<std::size_t>(blamed)];
+    if (run && t > run->last_sample + 1) close_run();
+    if (!run) {
+      run = ParityAlarmRun{};
+      run->first_sample = t;
+      run->first_time_s = time_of(t);
+    }
+    run->last_sample = t;
+    run->last_time_s = time_of(t);
+    ++run->alarms;
+    run->peak_statistic = std::max(run->peak_statistic, step.statistic);
+    if (blamed >= 0) ++run_blame[static_cast<std::size_t>(blamed)];
+  }
+  close_run();
+  if (dopt.test != fdi::DetectionTest::kCusum) {
+    pc.alarm_rate = sim::clopper_pearson(independent_alarms, independent);
+    pc.alarm_rate.method += dopt.test == fdi::DetectionTest::kSlidingWindow ? " (non-overlapping windows)" : "";
+    pc.alarm_rate.method += "; valid only if the de-biased samples are white";
+  } else {
+    pc.alarm_rate.method = "none: successive CUSUM decisions are dependent";
+  }
+  pc.notes.push_back(fmt::format(
+      "noise model: each channel's measured 1-sigma as the fusion uses it (diagonal R, no correlation "
+      "between channels) times the bias removal's white-noise factor {:.6g}", res.variance_factor));
+  pc.notes.push_back("not modelled: drift the bias removal leaves, motion leaking through scale-factor or "
+                     "misalignment errors, quantization's non-Gaussian shape; each raises the alarm rate "
+                     "above the design without any sensor failing");
+  return pc;
+}
+
 }  // namespace
 
 FuseResult fuse_recordings(const std::vector<Recording>& recordings,
@@ -464,6 +558,7 @@ FuseResult fuse_recordings(const std::vector<Recording>& recordings,
   so.use_symmetry = problem.rotations_body.size() > 1;
   const optim::SearchSummary summary = optim::exhaustive_search(problem, options.objective, so);
   for (const optim::SizeResult& sr : summary.by_size) fuse_size(problem, sr, channels, options, res);
+  if (options.parity) res.parity = parity_check(problem, channels, options, res);
   if (!res.by_size.empty()) {
     const FusedSize& ref = res.by_size.front();
     for (FusedSize& fs : res.by_size) {

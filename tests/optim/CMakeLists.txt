@@ -1,6 +1,7 @@
 gyroarray_add_tests(optim_tests
   SOURCES combinatorics_test.cpp objective_test.cpp search_test.cpp continuous_test.cpp
-  DEPS gyroarray::optim NLopt::nlopt_cxx)
+          isolability_test.cpp
+  DEPS gyroarray::optim gyroarray::fdi NLopt::nlopt_cxx)
 
 # The search and optimize commands as a user meets them (exit codes, messages, renames).
 if(TARGET gyroarray)

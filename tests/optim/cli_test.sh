@@ -109,5 +109,36 @@ grep -qE '^search: +[0-9.]+% \(.* configurations\), .* configurations/s, .* elap
 "$bin" search --max-size 6 --no-symmetry --no-progress --progress-s 0.5 > /dev/null 2> "$work/quiet.err"
 [ ! -s "$work/quiet.err" ] || fail "--no-progress printed: $(head -c 200 "$work/quiet.err")"
 
+# --- issue 13: isolability objectives and terms, flags and keys in one vocabulary.
+expect 0 'max_cos; ties' -- search --sensor single-axis --platform dodecahedron --objective max_cos --min-size 6 --max-size 6 --no-progress
+out=$("$bin" search --sensor single-axis --platform dodecahedron --objective max_cos --min-size 6 --max-size 6 --no-progress --json) \
+  || fail "search --objective max_cos failed"
+/usr/bin/env python3 - "$out" <<'PY' || fail "search --objective max_cos: the six dodecahedron normals (1/sqrt 5) are not the optimum"
+import json, math, sys
+d = json.loads(sys.argv[1])
+r = d["by_size"][0]
+assert abs(r["best"]["value"] - 1 / math.sqrt(5)) < 1e-12, r["best"]
+assert d["objective"]["units"] == "1", d["objective"]
+PY
+expect 0 'only configurations with max_cos <= 0.5 are feasible' -- search --sensor single-axis --max-size 8 --min-size 8 --isolability max_cos --isolability-limit 0.5 --no-progress
+expect 0 'value = trace \+ 0.001 \* mdf' -- search --testbed --min-size 8 --max-size 8 --isolability mdf --isolability-weight 1e-3 --no-progress
+expect 2 -- '--isolability-limit: needs --isolability max_cos\|mdf' -- search --isolability-limit 0.5
+expect 2 -- '--isolability-limit: expected a largest \|cos\| in \(0, 1\], got 2' -- search --isolability max_cos --isolability-limit 2
+expect 2 -- '--isolability: expected exactly one of limit' -- search --isolability max_cos
+expect 2 -- '--false-alarm: applies only to a minimum detectable fault' -- search --false-alarm 1e-4
+expect 2 -- '--isolability-limit: needs an algorithm with inequality constraints' -- optimize --n 6 --isolability max_cos --isolability-limit 0.5 --algorithm lbfgs
+printf 'sensor: single-axis\nisolability:\n  metric: max_cos\n  limit: 1.5\n' > "$work/iso.yaml"
+expect 2 "iso.yaml:4:[0-9]+: .*expected a largest \|cos\| in \(0, 1\], got 1.5" -- search --config "$work/iso.yaml"
+printf 'sensor: single-axis\nisolability: {metric: max_cos, limt: 0.5}\n' > "$work/iso2.yaml"
+expect 2 "iso2.yaml:2:[0-9]+: .*limt.*did you mean 'limit'" -- search --config "$work/iso2.yaml"
+printf 'n: 6\nobjective: max_cos\nfalse_alarm_probability: 1e-4\n' > "$work/iso3.yaml"
+expect 2 "iso3.yaml:3:[0-9]+: .*applies only to a minimum detectable fault" -- optimize --config "$work/iso3.yaml"
+out=$("$bin" optimize --n 6 --objective max_cos --json) || fail "optimize --objective max_cos failed"
+/usr/bin/env python3 - "$out" <<'PY' || fail "optimize --objective max_cos: not the Welch bound 1/sqrt 5"
+import json, math, sys
+d = json.loads(sys.argv[1])
+assert abs(d["value"] - 1 / math.sqrt(5)) < 1e-6, d["value"]
+PY
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)" >&2; exit 1; }
 echo "cli_test: all checks passed"

@@ -85,6 +85,11 @@ expect 0 "" "$BIN" check "$T/ok.csv" "$T/ok2.csv" --time-name t --estimate-offse
 expect 2 "--fields: expected 0..4096" "$BIN" check "$T/ok.csv" --fields 2147483647
 expect 2 "--reference-face: expected a face" "$BIN" fuse "$T/ok.csv" "$T/ok2.csv" --time-name t --faces 1,2 --rate-cols 2,3 --reference-face -2147483648
 expect 1 "error finding(s) open" "$BIN" check "$T/final.csv" "$T/ok.csv" --time-name t --estimate-offsets
+# The parity test's flags (issue 13): each refused where it changes nothing.
+expect 2 "--false-alarm: changes nothing here: no parity test (give --fdi-test)" "$BIN" fuse "$T/ok.csv" "$T/ok2.csv" --time-name t --faces 1,2 --rate-cols 2,3 --false-alarm 1e-4
+expect 2 "--fdi-window: changes nothing here: --fdi-test is per-sample" "$BIN" fuse "$T/ok.csv" "$T/ok2.csv" --time-name t --faces 1,2 --rate-cols 2,3 --fdi-test per-sample --fdi-window 5
+expect 2 "--false-alarm: changes nothing here: the cusum test" "$BIN" fuse "$T/ok.csv" "$T/ok2.csv" --time-name t --faces 1,2 --rate-cols 2,3 --fdi-test cusum --false-alarm 1e-4
+expect 2 "--false-alarm: expected" "$BIN" fuse "$T/ok.csv" "$T/ok2.csv" --time-name t --faces 1,2 --rate-cols 2,3 --fdi-test per-sample --false-alarm 2
 expect 2 "--column: no longer an option" "$BIN" allan "$T/ok.csv" --column 2 --rate-hz 100
 
 # --plot and --kalibr (the figure skipped without matplotlib).

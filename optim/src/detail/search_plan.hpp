@@ -52,6 +52,13 @@ struct SearchPlan::Impl {
   double weights[3] = {1.0, 1.0, 1.0};
   int faults = 1;
   double tol = 0.0;  ///< tie_tolerance_rel
+  /// The isolability figure the value uses (Objective::parity_metric), its form and the
+  /// mdf non-centrality by row count (NaN: no parity dof).
+  bool parity = false;
+  IsolabilityMetric parity_metric = IsolabilityMetric::kMaxCos;
+  double parity_limit = 0.0;   ///< > 0: a constraint, figure <= limit
+  double parity_weight = 0.0;  ///< with parity_limit == 0 and a precision kind: the sum's weight
+  std::vector<double> mdf_lambda_by_rows;
   /// Site-0 trick: every configuration enumerated contains site 0 (a verified transitive
   /// group; docs/optim.md).
   bool symmetric = false;

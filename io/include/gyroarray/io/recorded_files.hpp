@@ -115,6 +115,16 @@ Group fusion_group(const FuseResult& result);
 /// fusion_group written with write_hdf5_atomic.
 void write_fusion_hdf5(const std::string& path, const FuseResult& result);
 
+/// The parity test of a recording (FuseResult::parity) as text: the test, its counts
+/// against the design false-alarm rate, alarms per blamed sensor and the listed alarm
+/// runs; `sensor_names[i]` names recording i.
+std::string parity_table(const recorded::ParityCheck& parity, const std::vector<std::string>& sensor_names);
+/// The same as a JSON string (object): settings, counts, rate with its interval and
+/// method, blamed_by_sensor, runs, notes.
+std::string parity_json_text(const recorded::ParityCheck& parity, const std::vector<std::string>& sensor_names);
+/// The same as a results group (fusion_group adds it as /parity).
+Group parity_group(const recorded::ParityCheck& parity);
+
 /// The output files of one command, written together: none is written before all are
 /// built, each is staged beside its target (<path>.staged.<pid>, itself written
 /// atomically), and only when every one is staged are they renamed into place. A failure

@@ -112,6 +112,10 @@ struct OptimizeResult {
   /// (0 when the constraint holds).
   std::optional<double> smallest_axis_angle_deg;
   double min_angle_violation_deg = 0.0;
+  /// With an isolability objective or term: the figure at the optimum (max_cos [1] or mdf
+  /// [deg/s]) and, with a term, the precision objective alone (its units).
+  std::optional<double> isolability_figure;
+  std::optional<double> precision_value;
   std::vector<geometry::Sensor> sensors;  ///< free sensors (optimised) then fixed ones
   geometry::Dimension dimension = geometry::Dimension::kSpatial;
   std::vector<Eigen::Vector2d> az_el_deg;            ///< per free single-axis sensor

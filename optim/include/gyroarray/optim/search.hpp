@@ -297,8 +297,9 @@ SearchSummary exhaustive_search(const SearchProblem& problem, const Objective& o
                                 const SearchOptions& options = {});
 
 /// The rms 1-sigma per body axis, sqrt(trace P / 3) [deg/s], of a finite trace value
-/// (thesis Table 3's 1-sigma); empty for other objectives or a singular configuration.
-std::optional<double> rms_sigma_dps(ObjectiveKind kind, double value);
+/// (thesis Table 3's 1-sigma); empty for other objectives (a weighted isolability term
+/// included: the value is then not trace P) or a singular configuration.
+std::optional<double> rms_sigma_dps(const Objective& objective, double value);
 
 /// The sensors of a configuration as an array (for analyze() and array_to_yaml()).
 geometry::SensorArray configuration_array(const SearchProblem& problem,

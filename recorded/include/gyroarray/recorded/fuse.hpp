@@ -18,12 +18,14 @@
 #include <string>
 #include <vector>
 
+#include <gyroarray/fdi/detector.hpp>
 #include <gyroarray/geometry/sensor.hpp>
 #include <gyroarray/optim/objective.hpp>
 #include <gyroarray/optim/search.hpp>
 #include <gyroarray/recorded/characterize.hpp>
 #include <gyroarray/recorded/recording.hpp>
 #include <gyroarray/sim/bias_removal.hpp>
+#include <gyroarray/sim/detection.hpp>
 #include <gyroarray/sim/error_model.hpp>
 #include <gyroarray/sim/filter_fusion.hpp>
 #include <gyroarray/sim/moments.hpp>
@@ -60,6 +62,11 @@ struct FuseOptions {
   /// gm_tau_s) per channel, e.g. the rate random walk K a characterisation identified;
   /// empty = no bias states.
   std::vector<std::vector<sim::AxisErrors>> filter_noise;
+  /// The parity test on every recorded sensor at once (issue 13; FuseResult::parity):
+  /// the fdi detector (test, P_fa, window, CUSUM design) run over the de-biased
+  /// samples, each alarm with its blamed sensor. Empty: not run.
+  std::optional<fdi::DetectorOptions> parity;
+  int parity_max_listed = 10;   ///< alarm runs listed in FuseResult::parity (the rest counted)
   void validate() const;        ///< throws InvalidInput naming the field
 
   /// "mean" or the sim method's name (sim::to_string).
@@ -117,6 +124,34 @@ struct FusedSize {
   std::optional<Filter> filter;
 };
 
+/// Consecutive alarm samples of the parity test (a gap of one quiet sample ends a run).
+struct ParityAlarmRun {
+  std::int64_t first_sample = 0, last_sample = 0;  ///< 0-based fused samples
+  double first_time_s = 0.0, last_time_s = 0.0;    ///< NaN when the time base is unknown
+  std::uint64_t alarms = 0;
+  double peak_statistic = 0.0;
+  int blamed_sensor = -1;        ///< 0-based recording blamed most often in the run
+  std::uint64_t blamed_alarms = 0;  ///< how often
+};
+
+/// The parity test over a whole recording (FuseOptions::parity).
+struct ParityCheck {
+  std::string test;              ///< "per-sample", "window", "cusum"
+  int sensors = 0, rows = 0, parity_dof = 0, window_samples = 1;
+  double threshold = 0.0;        ///< chi-square threshold (or the CUSUM h)
+  double false_alarm_design = 0.0;  ///< per decision (CUSUM: 1 / target ARL0)
+  std::uint64_t decisions = 0, alarms = 0;
+  /// The alarm rate over the independent decisions (every decision of the per-sample
+  /// test, every W-th of the window test; none for the CUSUM), Clopper-Pearson, valid
+  /// only if the de-biased samples are white (method says so).
+  sim::Proportion alarm_rate;
+  std::vector<std::uint64_t> blamed_by_sensor;  ///< alarms per recording
+  std::uint64_t runs_total = 0;
+  std::vector<ParityAlarmRun> runs;  ///< the first parity_max_listed runs
+  double max_abs_cos = 0.0;      ///< the array's isolability (fdi), 1: some pair cannot be told apart
+  std::vector<std::string> notes;  ///< the noise model and what it leaves out
+};
+
 struct FuseResult {
   std::size_t samples = 0;        ///< fused samples (processed epochs) per axis
   std::size_t record_samples = 0; ///< samples of each recording before bias removal
@@ -143,6 +178,7 @@ struct FuseResult {
   std::vector<std::vector<std::vector<double>>> filter_rate_dps;
   std::string filter_description;   ///< the filter's model, in words
   std::string filter_observability; ///< of the largest k
+  std::optional<ParityCheck> parity;  ///< FuseOptions::parity, on every recorded sensor
 };
 
 /// A search problem over an explicit list of sensors (no platform): site i is sensor
