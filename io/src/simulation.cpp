@@ -59,7 +59,10 @@ std::vector<SchemaKey> make_schema() {
       {"array.reference_position", VK::kInteger, "", "1", "--reference-position",
        "mounting position of that reference panel", {}},
       {"array.measured_noise", VK::kPath, "", "", "",
-       "per-axis sigma_dps of sensor i from `gyroarray characterize --yaml`", {}},
+       "sensor i's measured noise from `gyroarray characterize --yaml`: per-axis sigma_dps, and the rate random "
+       "walk K (as bias walk) and bias instability B (as a Gauss-Markov bias, sigma 1.076 B, tau = tau of the "
+       "ADEV floor / 1.893) where the IEEE-952 fit identified them; then noise.bias_walk_dps_rt_s, gm_sigma_dps "
+       "and gm_tau_s are refused", {}},
       {"rate_hz", VK::kNumber, "Hz", "100", "--rate-hz", "sample rate", {}},
       {"duration_s", VK::kNumber, "s", "60", "--duration-s", "length of each trial (after any calibration)", {}},
       {"trials", VK::kInteger, "", "100", "--trials", "Monte-Carlo trials (1 .. 4294967295)", {}},
@@ -257,6 +260,28 @@ void apply_kalibr_noise(const YNode& noise, sim::SimOptions& o, geometry::Sensor
     array = array.with_white_sigmas(sigma);
   } catch (const InvalidInput& e) {
     f.fail(e.what());
+  }
+}
+
+// array.measured_noise with the K and B the characterisation's fit identified: per row,
+// bias walk K and a Gauss-Markov bias for B (StudyArray; kGaussMarkovSigmaPerB).
+void apply_measured_terms(const std::vector<MeasuredAxisTerms>& terms, const YNode& noise,
+                          sim::SimOptions& o) {
+  for (const char* k : {"bias_walk_dps_rt_s", "gm_sigma_dps", "gm_tau_s"})
+    if (noise.has(k))
+      noise[k].fail(std::string("array.measured_noise already gives the measured rate random walk and "
+                                "bias instability per axis; give noise.") + k + " or the file, not both");
+  if (noise.has("kalibr_file"))
+    noise["kalibr_file"].fail("give noise.kalibr_file or array.measured_noise, not both");
+  o.axis_errors.assign(terms.size(), o.errors);
+  for (std::size_t r = 0; r < terms.size(); ++r) {
+    const MeasuredAxisTerms& t = terms[r];
+    sim::AxisErrors& e = o.axis_errors[r];
+    if (std::isfinite(t.rate_random_walk_dps_rt_s)) e.bias_walk_dps_rt_s = t.rate_random_walk_dps_rt_s;
+    if (std::isfinite(t.bias_instability_dps)) {
+      e.gm_sigma_dps = kGaussMarkovSigmaPerB * t.bias_instability_dps;
+      e.gm_tau_s = t.tau_at_adev_min_s / kGaussMarkovPeakTauPerT;
+    }
   }
 }
 
@@ -631,6 +656,7 @@ Simulation parse_simulation(const YNode& node, SimulationSource source, const YN
   StudyArray sa = parse_study_array(array_yaml);
   out.array = std::move(sa.array);
   out.label = sa.label;
+  if (!sa.measured_terms.empty()) apply_measured_terms(sa.measured_terms, noise, o);
   if (noise.has("sigma_dps") && noise.has("arw_deg_rt_h"))
     noise["arw_deg_rt_h"].fail("give noise.sigma_dps or noise.arw_deg_rt_h, not both");
   if (noise.has("kalibr_file")) apply_kalibr_noise(noise, o, out.array);

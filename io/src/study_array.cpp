@@ -1,5 +1,9 @@
 #include <gyroarray/io/study_array.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include <gyroarray/core/index_list.hpp>
 #include <gyroarray/geometry/platform.hpp>
 #include <gyroarray/io/array_yaml.hpp>
@@ -29,7 +33,29 @@ YNode array_node(const YNode& run, const YNode& study_root) {
   return a;
 }
 
-void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors) {
+/// The optional per-axis list `key` of a measured-noise sensor entry, scaled by
+/// `to_si` (NaN entries: not identified); empty when the file has no such list.
+std::vector<double> measured_list(const YNode& entry, const char* key, std::size_t axes, double to_si) {
+  if (!entry.has(key)) return {};
+  const YNode n = entry[key];
+  std::vector<double> out;
+  for (std::size_t a = 0; a < n.size(); ++a) {
+    const YNode v = n.at(a);
+    const std::string text = v.is_scalar() ? v.as_string() : "";
+    if (text == ".nan" || text == ".NaN" || text == "nan") {
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    const double x = v.as_double();
+    if (!(x >= 0.0)) v.fail(std::string("expected ") + key + " >= 0 (or .nan: not identified)");
+    out.push_back(x * to_si);
+  }
+  if (out.size() != axes) n.fail("expected " + std::to_string(axes) + " values (one per axis)");
+  return out;
+}
+
+void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors,
+                          std::vector<MeasuredAxisTerms>& terms) {
   const std::string path = file_node.as_path();
   const YNode doc = [&] {
     try {
@@ -51,7 +77,29 @@ void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>&
       if (!(sig[a] > 0)) list.at(i)["sigma_dps"].fail("expected sigma_dps > 0 deg/s");
       sensors[i].axes[a].sigma_dps = sig[a];
     }
+    // K [deg/h/sqrt(h)] -> deg/s/sqrt(s): / (3600 x 60); B [deg/h] -> deg/s: / 3600.
+    const std::vector<double> K = measured_list(list.at(i), "rate_random_walk_deg_h_rt_h", sig.size(), 1.0 / 216000.0);
+    const std::vector<double> B = measured_list(list.at(i), "bias_instability_deg_h", sig.size(), 1.0 / 3600.0);
+    const std::vector<double> tau = measured_list(list.at(i), "tau_at_adev_min_s", sig.size(), 1.0);
+    for (std::size_t a = 0; a < sig.size(); ++a) {
+      MeasuredAxisTerms t;
+      if (!K.empty()) t.rate_random_walk_dps_rt_s = K[a];
+      if (!B.empty() && std::isfinite(B[a])) {
+        if (tau.empty() || !(tau[a] > 0.0))
+          list.at(i)["bias_instability_deg_h"].fail(
+              "a bias instability needs the tau of its floor (tau_at_adev_min_s) to become a "
+              "Gauss-Markov bias");
+        t.bias_instability_dps = B[a];
+        t.tau_at_adev_min_s = tau[a];
+      }
+      terms.push_back(t);
+    }
   }
+  // Kept only when some axis carries a term.
+  const bool any = std::any_of(terms.begin(), terms.end(), [](const MeasuredAxisTerms& t) {
+    return std::isfinite(t.rate_random_walk_dps_rt_s) || std::isfinite(t.bias_instability_dps);
+  });
+  if (!any) terms.clear();
 }
 
 StudyArray parse_study_array(const YNode& node) {
@@ -127,7 +175,7 @@ StudyArray parse_study_array(const YNode& node) {
   try {
     std::vector<geometry::Sensor> sensors =
         geometry::sensors_on_faces(platform, faces, positions, kind, sig, rf, rp);
-    if (node.has("measured_noise")) apply_measured_noise(node["measured_noise"], sensors);
+    if (node.has("measured_noise")) apply_measured_noise(node["measured_noise"], sensors, out.measured_terms);
     out.array = geometry::SensorArray(sensors);
   } catch (const YamlError&) {
     throw;

@@ -252,6 +252,50 @@ TEST_CASE("schema: duplicate keys, empty values and huge integers are rejected",
              Catch::Contains("at most 100 letters"));
 }
 
+TEST_CASE("schema: array.measured_noise carries the K and B the fit identified, B as a Gauss-Markov bias",
+          "[batch][schema][measured]") {
+  gyroarray::recorded::testing::TempDir dir("measured_terms");
+  // Sensor 1: K 20 deg/h/sqrt(h) on x and z, B 36 deg/h on y and z (floor at 40 s);
+  // sensor 2: nothing identified (.nan), its rows keep the keys' terms.
+  const std::string noise = dir.write(
+      "noise.yaml",
+      "measured_noise:\n  sensors:\n"
+      "    - {name: g1, sigma_dps: [0.05, 0.05, 0.05], rate_random_walk_deg_h_rt_h: [20.0, .nan, 20.0],\n"
+      "       bias_instability_deg_h: [.nan, 36.0, 36.0], tau_at_adev_min_s: [40.0, 40.0, 40.0]}\n"
+      "    - {name: g2, sigma_dps: [0.04, 0.04, 0.04], rate_random_walk_deg_h_rt_h: [.nan, .nan, .nan],\n"
+      "       bias_instability_deg_h: [.nan, .nan, .nan], tau_at_adev_min_s: [40.0, 40.0, 40.0]}\n");
+  const Simulation t = parse_text("array: {platform: icosahedron, faces: table2, count: 2, measured_noise: " + noise +
+                                      "}\nnoise: {bias_sigma_dps: 0.05}\n",
+                                  SimulationSource::kStandalone);
+  REQUIRE(t.options.axis_errors.size() == 6);
+  const auto& e = t.options.axis_errors;
+  CHECK(e[0].bias_walk_dps_rt_s == Approx(20.0 / 216000.0).epsilon(1e-15));  // deg/h/sqrt(h) -> deg/s/sqrt(s)
+  CHECK(e[1].bias_walk_dps_rt_s == 0.0);
+  CHECK(e[0].gm_sigma_dps == 0.0);
+  // The Gauss-Markov bias whose Allan deviation peaks on the flicker floor 0.66428 B at 40 s.
+  CHECK(e[1].gm_sigma_dps == Approx(1.0760 * 0.01).epsilon(1e-4));
+  CHECK(e[1].gm_tau_s == Approx(40.0 / 1.89267).epsilon(1e-5));
+  for (int r = 3; r < 6; ++r) {
+    CHECK(e[static_cast<std::size_t>(r)].bias_walk_dps_rt_s == 0.0);
+    CHECK(e[static_cast<std::size_t>(r)].gm_sigma_dps == 0.0);
+  }
+  for (const auto& x : e) CHECK(x.bias_sigma_dps == 0.05);  // the keys' terms stay on every row
+  // Check the mapping itself: the Gauss-Markov Allan deviation at its peak equals 0.66428 B.
+  const double s = e[1].gm_sigma_dps, T = e[1].gm_tau_s, tau = 40.0, x = tau / T;
+  const double avar = 2 * s * s * T / tau * (1 - (3 - 4 * std::exp(-x) + std::exp(-2 * x)) / (2 * x));
+  CHECK(std::sqrt(avar) == Approx(std::sqrt(2 * std::log(2.0) / 3.14159265358979323846) * 0.01).epsilon(1e-6));
+  // One source per term: the file or the keys.
+  std::string error = "no error";
+  try {
+    parse_text("array: {platform: icosahedron, faces: 1-2, measured_noise: " + noise +
+                   "}\nnoise: {bias_walk_dps_rt_s: 1e-4}\n",
+               SimulationSource::kStandalone);
+  } catch (const InvalidInput& ex) {
+    error = ex.what();
+  }
+  CHECK_THAT(error, Catch::Contains("give noise.bias_walk_dps_rt_s or the file, not both"));
+}
+
 TEST_CASE("schema: noise.kalibr_file puts one characterised gyro's noise on every sensor",
           "[batch][schema][kalibr]") {
   gyroarray::recorded::testing::TempDir dir("kalibr_noise");
