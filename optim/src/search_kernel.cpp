@@ -74,7 +74,8 @@ double spectrum_score(const Impl& im, ObjectiveKind kind, const geometry::Inform
 
 /// The stable path: the spectrum of J from the SVD of the whitened axes of the given
 /// sites (never from J), for configurations whose J is not well conditioned.
-double stable_score(const Impl& im, ObjectiveKind kind, const int* sites, int count) {
+/// The spectrum of J of the given sites from the SVD of their whitened axes (never from J).
+geometry::InformationSpectrum sites_spectrum(const Impl& im, const int* sites, int count) {
   int rows = 0;
   for (int i = 0; i < count; ++i) rows += static_cast<int>(im.site_whitened_axes[static_cast<std::size_t>(sites[i])].size());
   Eigen::MatrixXd W(rows, 3);
@@ -82,7 +83,11 @@ double stable_score(const Impl& im, ObjectiveKind kind, const int* sites, int co
   for (int i = 0; i < count; ++i)
     for (const Eigen::Vector3d& a : im.site_whitened_axes[static_cast<std::size_t>(sites[i])])
       W.row(r++) = a.transpose();
-  return spectrum_score(im, kind, geometry::information_spectrum(W));
+  return geometry::information_spectrum(W);
+}
+
+double stable_score(const Impl& im, ObjectiveKind kind, const int* sites, int count) {
+  return spectrum_score(im, kind, sites_spectrum(im, sites, count));
 }
 
 /// trace(J^-1) = (sum of the principal 2 x 2 minors) / det J on the fast path.
@@ -186,14 +191,7 @@ class Walker {
       P(1, 0) = P(0, 1), P(2, 0) = P(0, 2), P(2, 1) = P(1, 2);
       P /= mn.det;
     } else {
-      int rows = 0;
-      for (int i = 0; i < size; ++i) rows += static_cast<int>(im_.site_whitened_axes[static_cast<std::size_t>(sites[i])].size());
-      Eigen::MatrixXd W(rows, 3);
-      int r = 0;
-      for (int i = 0; i < size; ++i)
-        for (const Eigen::Vector3d& a : im_.site_whitened_axes[static_cast<std::size_t>(sites[i])])
-          W.row(r++) = a.transpose();
-      const geometry::InformationSpectrum spec = geometry::information_spectrum(W);
+      const geometry::InformationSpectrum spec = sites_spectrum(im_, sites, size);
       if (!spec.observable) return kInf;
       P = spec.covariance();
     }

@@ -15,6 +15,8 @@
 #include <gyroarray/geometry/platform.hpp>
 #include <gyroarray/optim/continuous.hpp>
 #include <gyroarray/optim/objective.hpp>
+
+#include "random_axes.hpp"
 #include <gyroarray/optim/search.hpp>
 
 using namespace gyroarray;
@@ -59,18 +61,7 @@ std::vector<Eigen::Vector3d> dodecahedron6() {  // the icosahedron's vertex line
   return {{0, 1, kPhi}, {0, -1, kPhi}, {1, kPhi, 0}, {-1, kPhi, 0}, {kPhi, 0, 1}, {-kPhi, 0, 1}};
 }
 
-std::vector<WeightedAxis> random_axes(int n, int dim, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::uniform_real_distribution<double> s(0.5, 2.0);
-  std::vector<WeightedAxis> axes;
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d a(g(rng), g(rng), dim == 3 ? g(rng) : 0.0);
-    const double sigma = s(rng);
-    axes.push_back({a.normalized(), 1.0 / (sigma * sigma), i});
-  }
-  return axes;
-}
+using gyroarray::optim::test::random_axes;
 
 }  // namespace
 

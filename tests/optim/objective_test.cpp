@@ -9,23 +9,14 @@
 #include <gyroarray/geometry/array.hpp>
 #include <gyroarray/optim/objective.hpp>
 
+#include "random_axes.hpp"
+
 using namespace gyroarray;
 using namespace gyroarray::optim;
 
 namespace {
 
-std::vector<WeightedAxis> random_axes(int n, int dim, unsigned seed, int per_sensor = 1) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0.0, 1.0);
-  std::uniform_real_distribution<double> s(0.5, 2.0);
-  std::vector<WeightedAxis> axes;
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d a(g(rng), g(rng), dim == 3 ? g(rng) : 0.0);
-    const double sigma = s(rng);
-    axes.push_back({a.normalized(), 1.0 / (sigma * sigma), i / per_sensor});
-  }
-  return axes;
-}
+using gyroarray::optim::test::random_axes;
 
 std::vector<Objective> all_objectives() {
   std::vector<Objective> out;
