@@ -165,7 +165,21 @@ constexpr int kExitRankLost = 3;
 // Under mpirun/srun (docs/mpi.md): every rank loads the study; ranks >= 1 run the work
 // units rank 0 hands out; rank 0 runs the study through the MPI executor, writes the
 // files and reports exactly as the plain path does.
+// Open MPI's transport for gyroarray's traffic: the messages are small (work ranges,
+// heartbeats and partial results of a few kB), so the transport's bandwidth does not
+// matter, while the UCX transport Open MPI prefers takes about 0.2 s to start on a machine
+// without InfiniBand (measured: mpirun -np 1 of a 0.05 s study 0.41 s, 0.20 s with the
+// ob1 transport). So ob1 is the default unless the user chose one (OMPI_MCA_pml set) or
+// asks to keep Open MPI's own choice (GYROARRAY_MPI_PML=keep); docs/mpi.md. Read by
+// MPI_Init in this process, set before it.
+void choose_mpi_transport() {
+  const char* keep = std::getenv("GYROARRAY_MPI_PML");
+  if (keep != nullptr && std::string(keep) == "keep") return;
+  setenv("OMPI_MCA_pml", "ob1", /*overwrite=*/0);
+}
+
 void run_command_mpi(const RunArgs& a) {
+  choose_mpi_transport();
   mpi::Session session;
   std::optional<std::uint64_t> seed;
   if (a.seed) {

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include <gyroarray/batch/schedule.hpp>
 #include <gyroarray/core/errors.hpp>
 #include <gyroarray/core/wire.hpp>
 #include <gyroarray/mpi/mpi_runner.hpp>
@@ -553,9 +554,8 @@ class Execution {
     todo_.assign(queue.begin(), queue.end());
   }
 
-  // The next task for a rank with `threads` threads. Guided self-scheduling within a run
-  // point: a share of what is left, so early ranges are large (little overhead) and the
-  // last ones small (little imbalance).
+  // The next task for a rank with `threads` threads: guided self-scheduling within a run
+  // point (batch::guided_range_units, which batch::simulate_guided_schedule models).
   std::optional<Task> next_task(int threads) {
     if (todo_.empty()) return std::nullopt;
     const std::size_t i = todo_.front();
@@ -568,9 +568,7 @@ class Execution {
       return t;
     }
     const std::uint64_t units = study_.runs[i].units;
-    const std::uint64_t left = units - st.next;
-    std::uint64_t n = (left + 2 * slots_ - 1) / (2 * slots_);
-    n = std::min(left, std::max<std::uint64_t>({n, static_cast<std::uint64_t>(threads), 1}));
+    const std::uint64_t n = batch::guided_range_units(units - st.next, slots_, static_cast<std::uint64_t>(threads));
     t.whole = false;
     t.begin = st.next;
     t.end = st.next + n;

@@ -1,5 +1,5 @@
 gyroarray_add_tests(batch_tests SOURCES study_test.cpp schema_test.cpp shipped_studies_test.cpp fdi_test.cpp
-                    kalman_studies_test.cpp
+                    kalman_studies_test.cpp schedule_test.cpp
                     DEPS gyroarray::batch)
 
 # A study killed with SIGKILL mid-run (and mid-write) recovers bit for bit on resume.
