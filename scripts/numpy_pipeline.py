@@ -1,16 +1,54 @@
 #!/usr/bin/python3
-"""Plain NumPy version of gyroarray's benchmark pipeline: the baseline a user would write.
+"""Vectorised NumPy peer of one `gyroarray simulate` Monte-Carlo run (issue 17).
 
-White noise + bias random walk + quantization + causal moving-average de-biasing
-(thesis 5.4) + weighted least-squares fusion + mean/std/skewness/kurtosis of every
-channel and of the fused rate, for 10 triads at 100 Hz. Vectorised over whole arrays
-(no Python loop per sample). Prints the time per simulated sensor-axis sample, to
-compare with `sim_bench --benchmark_filter=Pipeline` (docs/sim.md).
+It does the work of
+
+    gyroarray simulate --platform icosahedron --faces 1-10 --sigma 0.04 --bias-walk 1e-3 \\
+        --quant-step 0.0697 --bias-method moving-average --window 1000 \\
+        --duration-s 3600 --rate-hz 100 --trials 8 --threads 1
+
+as a capable NumPy user would write it: per trial and per row r of H (3 rows per triad,
+static platform, so the true rate is 0 and a sample is its own error), epoch i = 0..N-1,
+
+    walk    b[i] = b[i-1] + K sqrt(dt) z_i,  b[-1] = 0       (cumsum; docs/sim.md section 1)
+    raw     m[i] = Q(sat(sigma n_i + b[i]))                   sat: clip at +-full scale,
+                                                              Q(x) = q round(x / q)
+    de-bias y[i] = m[i] - (1/M) sum_{j=0}^{M-1} m[i-j], i >= M-1   (trailing moving average,
+                                                              thesis (5.4), from a cumsum)
+    fuse    w_hat = F y,  F = pinv(H)  (WLS with equal white noise, (2.6))
+
+with z, n standard normals (numpy.random.Generator, SFC64 by default, float64, drawn into
+preallocated arrays). Statistics, pooled over trials, of what gyroarray reports:
+  --stats moments (default, gyroarray's work): count, mean, std (n-1), skewness g1 and
+    kurtosis (m4/m2^2) of every processed row and of every fused axis, from power sums;
+    the RMS of the fused error about 0; per-trial fused mean and variance; the integrated
+    angle at the end of each trial (ARW from the angle, RMS over trials); the number of
+    saturated samples;
+  --stats std: only the per-axis std (n-1) of the fused error (the minimal peer of the
+    issue's row: normals, cumsum walk, round, cumsum moving average, one matmul, std).
+It also prints the prediction gyroarray prints for this run (white noise and q^2/12
+quantization times 1 - 1/M, the walk's residual s^2 (M-1)(2M-1)/(6M), all through F),
+so the two programs can be compared: their random streams differ (gyroarray: Philox),
+so they agree statistically, not bit for bit.
+
+Speed: the trial is processed in blocks of --block epochs (epoch-major (block, rows)
+arrays that stay in cache), every operation in place on preallocated arrays; the walk
+and the cumsum of the moving average carry one row from block to block, the cumsum
+history of the last M epochs is kept in a buffer; the fusion writes (3, epochs), so
+the fused sums run on contiguous rows. No Python loop per sample (one per block).
+
+The geometry: by default --triads random orthonormal triads (any such set gives
+H^T H = triads x I, hence the same F F^T and the same statistics as gyroarray's
+icosahedron faces); --geometry-json FILE takes H from `gyroarray geometry --json`
+(array.H), e.g. gyroarray geometry --platform icosahedron --faces 1-10 --json > g.json.
 
 Run with the system interpreter (it has NumPy), one core for a per-core figure:
-  OPENBLAS_NUM_THREADS=1 taskset -c 0 /usr/bin/python3 scripts/numpy_pipeline.py
+  OPENBLAS_NUM_THREADS=1 /usr/bin/python3 scripts/numpy_pipeline.py --json
+scripts/bench_mc_numpy.py times it against the gyroarray command, both as whole processes.
 """
 import argparse
+import json
+import math
 import time
 
 import numpy as np
@@ -26,57 +64,226 @@ def random_triads(count, rng):
     return np.vstack(blocks)
 
 
-def moments(x, axis=0):
-    """mean, std (n-1), skewness g1 and kurtosis (3 for a Gaussian) along an axis."""
-    mean = x.mean(axis=axis)
-    d = x - mean
-    m2 = (d * d).mean(axis=axis)
-    m3 = (d ** 3).mean(axis=axis)
-    m4 = (d ** 4).mean(axis=axis)
-    n = x.shape[axis]
+def prediction(F, sigma, q, step, window):
+    """gyroarray's predicted fused 1-sigma terms for this run [deg/s], per axis."""
+    g = np.einsum("ij,ij->i", F, F)  # diag(F F^T)
+    c = 1.0 - 1.0 / window  # white-noise factor of the trailing moving average
+    terms = {
+        "white noise": sigma ** 2 * c * g,
+        "quantization": (q * q / 12.0 * c * g) if q > 0 else 0.0 * g,
+        "bias walk": step ** 2 * (window - 1) * (2 * window - 1) / (6.0 * window) * g,
+    }
+    total = sum(terms.values())
+    return np.sqrt(total), {k: np.sqrt(v) for k, v in terms.items()}
+
+
+def central(s1, s2, s3, s4, n):
+    """mean, std (n-1), skewness g1, kurtosis m4/m2^2 from raw power sums."""
+    mean = s1 / n
+    m2 = s2 / n - mean ** 2
+    m3 = s3 / n - 3 * mean * s2 / n + 2 * mean ** 3
+    m4 = s4 / n - 4 * mean * s3 / n + 6 * mean ** 2 * s2 / n - 3 * mean ** 4
     return mean, np.sqrt(m2 * n / (n - 1)), m3 / m2 ** 1.5, m4 / m2 ** 2
 
 
-def trial(H, F, rng, epochs, rate_hz, sigma, walk_k, q, full_scale, window):
-    n = H.shape[0]
-    dt = 1.0 / rate_hz
-    x = sigma * rng.standard_normal((epochs, n))                          # white noise
-    x += np.cumsum(walk_k * np.sqrt(dt) * rng.standard_normal((epochs, n)), axis=0)  # walk
-    np.clip(x, -full_scale, full_scale, out=x)                             # saturation
-    x = q * np.round(x / q)                                                # quantization
-    c = np.cumsum(x, axis=0)                                               # moving average
-    ma = np.empty((epochs - window + 1, n))
-    ma[0] = c[window - 1]
-    ma[1:] = c[window:] - c[:-window]
-    y = x[window - 1:] - ma / window                                       # de-biased
-    fused = y @ F.T                                                        # WLS fusion
-    return moments(y), moments(fused)
+class Pipeline:
+    """Preallocated block buffers and the per-trial carries of one Monte-Carlo run."""
+
+    def __init__(self, F, rng, a):
+        self.F = np.ascontiguousarray(F)  # (3, rows)
+        self.rng = rng
+        self.rows = F.shape[1]
+        self.epochs = int(round(a.duration_s * a.rate_hz))
+        self.window = a.window
+        self.sigma, self.q, self.fs = a.sigma, a.quant_step, a.full_scale
+        self.step = a.bias_walk / math.sqrt(a.rate_hz)  # walk step K sqrt(dt)
+        self.dt = 1.0 / a.rate_hz
+        self.block = a.block
+        self.moments = a.stats == "moments"
+        B, n, M = self.block, self.rows, self.window
+        self.white = np.empty((B, n))
+        self.walk = np.empty((B, n))
+        self.tmp = np.empty((B, n))
+        self.csum = np.empty((M + B, n))  # cumsum history: rows 0..M-1 the last M epochs
+        self.fused = np.empty((3, B))  # axis-major: the fused sums run on contiguous rows
+        self.fused2 = np.empty((3, B))
+        # pooled sums (trials together) and per-trial sums of the fused error
+        self.count = 0
+        self.ch = np.zeros((4, n))
+        self.fu = np.zeros((4, 3))
+        self.trial_sum, self.trial_sq, self.trial_n = [], [], []
+        self.saturated = 0
+
+    def trial(self):
+        B, M, n = self.block, self.window, self.rows
+        rng, csum = self.rng, self.csum
+        walk_carry = np.zeros(n)
+        csum[:M] = 0.0  # C[-M..-1] = 0: the first output epoch is M-1
+        fsum = np.zeros(3)
+        fsq = np.zeros(3)
+        fcount = 0
+        for start in range(0, self.epochs, B):
+            b = min(B, self.epochs - start)
+            x, z, t = self.white[:b], self.walk[:b], self.tmp[:b]
+            rng.standard_normal(out=x)
+            rng.standard_normal(out=z)
+            # bias walk: b[i] = b[i-1] + s z_i, carried across blocks
+            z *= self.step
+            z[0] += walk_carry
+            np.cumsum(z, axis=0, out=z)
+            walk_carry = z[-1].copy()
+            # raw output: sigma n + walk, saturation, quantization q round(x/q)
+            x *= self.sigma
+            x += z
+            lo, hi = x.min(), x.max()
+            if lo < -self.fs or hi > self.fs:  # clip only when something is out of range
+                self.saturated += int(np.count_nonzero(np.abs(x) > self.fs))
+                np.clip(x, -self.fs, self.fs, out=x)
+            if self.q > 0:
+                x /= self.q
+                np.round(x, out=x)
+                x *= self.q
+            # trailing moving average from the cumsum: C[i] - C[i-M]
+            c = csum[M:M + b]
+            x0 = x[0].copy()
+            x[0] += csum[M - 1]
+            np.cumsum(x, axis=0, out=c)
+            x[0] = x0
+            np.subtract(c, csum[:b], out=t)
+            t *= 1.0 / M
+            x -= t  # x is now y, the de-biased rows
+            csum[:M] = csum[b:b + M]  # keep the last M epochs of C for the next block
+            first = max(0, M - 1 - start)  # epochs before M-1 have no output
+            if first >= b:
+                continue
+            y = x[first:]
+            f = self.fused[:, :b - first]
+            np.matmul(self.F, y.T, out=f)  # WLS fusion, (3, epochs)
+            if self.moments:
+                y2 = t[first:]
+                np.multiply(y, y, out=y2)
+                self.ch[0] += y.sum(axis=0)
+                self.ch[1] += y2.sum(axis=0)
+                self.ch[2] += np.einsum("ij,ij->j", y2, y)
+                self.ch[3] += np.einsum("ij,ij->j", y2, y2)
+                f2 = self.fused2[:, :b - first]
+                np.multiply(f, f, out=f2)
+                fs = f.sum(axis=1)
+                s2 = f2.sum(axis=1)
+                self.fu[2] += np.einsum("ij,ij->i", f2, f)
+                self.fu[3] += np.einsum("ij,ij->i", f2, f2)
+            else:
+                fs = f.sum(axis=1)
+                s2 = np.einsum("ij,ij->i", f, f)
+            fsum += fs
+            fsq += s2
+            fcount += b - first
+        self.fu[0] += fsum
+        self.fu[1] += fsq
+        self.count += fcount
+        self.trial_sum.append(fsum)
+        self.trial_sq.append(fsq)
+        self.trial_n.append(fcount)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--triads", type=int, default=10)
-    p.add_argument("--duration-s", type=float, default=600.0)
-    p.add_argument("--trials", type=int, default=3)
+    p.add_argument("--trials", type=int, default=8)
+    p.add_argument("--duration-s", type=float, default=3600.0)
+    p.add_argument("--rate-hz", type=float, default=100.0)
+    p.add_argument("--triads", type=int, default=10, help="random orthonormal triads (default 10)")
+    p.add_argument("--geometry-json", metavar="FILE",
+                   help="take H from `gyroarray geometry --json` (array.H) instead of --triads")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--generator", choices=["SFC64", "PCG64"], default="SFC64",
+                   help="NumPy bit generator (default SFC64, the faster here)")
+    p.add_argument("--sigma", type=float, default=0.04, help="white noise per sample [deg/s]")
+    p.add_argument("--bias-walk", type=float, default=1e-3,
+                   help="rate random walk K [deg/s/sqrt(s)]; step K sqrt(dt) per sample "
+                        "(1e-3 at 100 Hz: 1e-4 per sample)")
+    p.add_argument("--quant-step", type=float, default=0.0697, help="quantization step q [deg/s]")
+    p.add_argument("--full-scale", type=float, default=2000.0, help="saturation [deg/s]")
+    p.add_argument("--window", type=int, default=1000, help="trailing moving-average points M")
+    p.add_argument("--stats", choices=["moments", "std"], default="moments",
+                   help="moments: what gyroarray reports (default); std: fused std only")
+    p.add_argument("--block", type=int, default=4096, help="epochs per block (default 4096)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
     a = p.parse_args()
-    rng = np.random.default_rng(a.seed)
-    rate_hz, sigma = 100.0, 0.04
-    H = random_triads(a.triads, rng)
-    R = np.eye(H.shape[0]) * sigma ** 2
-    Ri = np.linalg.inv(R)
-    F = np.linalg.solve(H.T @ Ri @ H, H.T @ Ri)                            # (2.6)
-    epochs = int(round(a.duration_s * rate_hz))
-    trial(H, F, rng, 1000, rate_hz, sigma, 1e-4, 0.0697, 2000.0, 101)     # warm-up
+    if a.window < 1 or a.block < 1 or a.trials < 1:
+        p.error("--window, --block and --trials must be >= 1")
+
     t0, c0 = time.perf_counter(), time.process_time()
+    rng = np.random.Generator(getattr(np.random, a.generator)(a.seed))
+    if a.geometry_json:
+        with open(a.geometry_json) as fh:
+            H = np.array(json.load(fh)["array"]["H"], dtype=float)
+        source = a.geometry_json
+    else:
+        H = random_triads(a.triads, rng)
+        source = f"{a.triads} random orthonormal triads"
+    F = np.linalg.pinv(H)  # WLS with R = sigma^2 I, (2.6)
+    pipe = Pipeline(F, rng, a)
+    if pipe.epochs < a.window:
+        p.error("--duration-s * --rate-hz must give at least --window epochs")
     for _ in range(a.trials):
-        ch, fu = trial(H, F, rng, epochs, rate_hz, sigma, 1e-4, 0.0697, 2000.0, 101)
-    t, cpu = time.perf_counter() - t0, time.process_time() - c0
-    samples = a.trials * epochs * H.shape[0]
-    print(f"numpy pipeline: {a.triads} triads, {epochs} epochs x {a.trials} trials, "
-          f"{samples} sensor-axis samples in {t:.3f} s")
-    print(f"ns_per_sample {t / samples * 1e9:.2f} (wall), {cpu / samples * 1e9:.2f} (CPU time)")
-    print(f"fused std [deg/s] {np.array2string(fu[1], precision=5)}")
+        pipe.trial()
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+
+    n = pipe.count
+    samples = a.trials * pipe.epochs * H.shape[0]  # generated sensor-axis samples
+    pred, terms = prediction(F, a.sigma, a.quant_step, pipe.step, a.window)
+    out = {
+        "command": "numpy_pipeline",
+        "geometry": source,
+        "rows": int(H.shape[0]),
+        "epochs_per_trial": pipe.epochs,
+        "trials": a.trials,
+        "window": a.window,
+        "stats": a.stats,
+        "generator": a.generator,
+        "sensor_axis_samples": samples,
+        "processed_samples_per_channel": n,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "ns_per_sample_wall": wall / samples * 1e9,
+        "ns_per_sample_cpu": cpu / samples * 1e9,
+        "predicted_sigma_dps": pred.tolist(),
+        "predicted_terms_dps": {k: v.tolist() for k, v in terms.items()},
+    }
+    fmean = pipe.fu[0] / n
+    out["fused_std_dps"] = np.sqrt((pipe.fu[1] - n * fmean ** 2) / (n - 1)).tolist()
+    out["fused_rms_dps"] = np.sqrt(pipe.fu[1] / n).tolist()
+    if a.stats == "moments":
+        mean, std, skew, kurt = central(*pipe.fu, n)
+        out["fused"] = {"mean": mean.tolist(), "std": std.tolist(),
+                        "skewness": skew.tolist(), "kurtosis": kurt.tolist()}
+        mean, std, skew, kurt = central(*pipe.ch, n)
+        out["channels"] = {"mean": mean.tolist(), "std": std.tolist(),
+                           "skewness": skew.tolist(), "kurtosis": kurt.tolist()}
+        tn = np.array(pipe.trial_n, dtype=float)[:, None]
+        tmean = np.array(pipe.trial_sum) / tn
+        out["trial_fused_mean_dps"] = tmean.tolist()
+        out["trial_fused_std_dps"] = np.sqrt(
+            (np.array(pipe.trial_sq) - tn * tmean ** 2) / (tn - 1)).tolist()
+        angle = np.array(pipe.trial_sum) * pipe.dt  # integrated fused error at the end [deg]
+        t_end = pipe.epochs * pipe.dt
+        out["arw_from_angle_deg_rt_h"] = (np.sqrt((angle ** 2).mean(axis=0) / t_end) * 60).tolist()
+        out["saturated_samples"] = pipe.saturated
+    if a.json:
+        print(json.dumps(out, indent=1))
+        return
+    print(f"numpy pipeline: {H.shape[0]} rows ({source}), {pipe.epochs} epochs x {a.trials} trials, "
+          f"M = {a.window}, {samples} sensor-axis samples in {wall:.3f} s")
+    print(f"ns_per_sample {out['ns_per_sample_wall']:.2f} (wall), {out['ns_per_sample_cpu']:.2f} (CPU time)")
+    print(f"fused std [deg/s]       {np.array2string(np.array(out['fused_std_dps']), precision=7)}")
+    print(f"predicted sigma [deg/s] {np.array2string(pred, precision=7)}")
+    if a.stats == "moments":
+        f = out["fused"]
+        print(f"fused mean {np.array2string(np.array(f['mean']), precision=3)}  skewness "
+              f"{np.array2string(np.array(f['skewness']), precision=4)}  kurtosis "
+              f"{np.array2string(np.array(f['kurtosis']), precision=4)}")
+        c = np.array(out["channels"]["std"])
+        print(f"channel std [deg/s] min {c.min():.6f} mean {c.mean():.6f} max {c.max():.6f}")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ function(gyroarray_add_tests name)
   target_compile_definitions(${name} PRIVATE
     GYROARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GYROARRAY_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-  add_test(NAME ${name} COMMAND ${name} "~[slow]" --order decl --warn NoTests)
+  add_test(NAME ${name} COMMAND ${name} "~[slow]~[real]" --order decl --warn NoTests)
   set_tests_properties(${name} PROPERTIES LABELS fast)
   # Register the slow half only when some source has a [slow] case (so no ctest entry
   # ever runs zero test cases); --warn NoTests makes an empty match a failure.
@@ -30,8 +30,26 @@ function(gyroarray_add_tests name)
     endif()
   endforeach()
   if(has_slow)
-    add_test(NAME ${name}_slow COMMAND ${name} "[slow]" --order decl --warn NoTests)
+    add_test(NAME ${name}_slow COMMAND ${name} "[slow]~[real]" --order decl --warn NoTests)
     set_tests_properties(${name}_slow PROPERTIES LABELS slow)
+  endif()
+  # The cases that read the real recording ([real]): their own entry, reported as
+  # Skipped (exit 77) when ../shared/data is absent.
+  set(has_real FALSE)
+  foreach(src ${T_SOURCES})
+    set(text "")
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+      file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${src} text)
+    endif()
+    if(text MATCHES "\\[real\\]")
+      set(has_real TRUE)
+    endif()
+  endforeach()
+  if(has_real)
+    add_test(NAME ${name}_real_data
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/run_real_data.sh
+                     ${PROJECT_SOURCE_DIR}/../shared/data $<TARGET_FILE:${name}>)
+    set_tests_properties(${name}_real_data PROPERTIES LABELS fast SKIP_RETURN_CODE 77)
   endif()
 endfunction()
 

@@ -8,4 +8,8 @@ if(TARGET gyroarray)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_hostile_test.sh $<TARGET_FILE:gyroarray>
                    ${PROJECT_SOURCE_DIR}/../shared/data)
   set_tests_properties(recorded_cli_hostile PROPERTIES LABELS fast)
+  add_test(NAME recorded_cli_real_data
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_hostile_test.sh $<TARGET_FILE:gyroarray>
+                   ${PROJECT_SOURCE_DIR}/../shared/data real)
+  set_tests_properties(recorded_cli_real_data PROPERTIES LABELS fast SKIP_RETURN_CODE 77)
 endif()

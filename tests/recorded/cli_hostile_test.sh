@@ -2,10 +2,12 @@
 # The command-line reproducers of issue 16 for recorded data: every one must end with a
 # clear message and the documented exit code (2 bad input, 1 open findings), no signal,
 # no hang, and no output file left behind when the command fails.
-#   usage: cli_hostile_test.sh path/to/gyroarray [shared-data-dir]
+#   usage: cli_hostile_test.sh path/to/gyroarray [shared-data-dir] [real]
+#   (mode "real": only the cases on the shared recording, skipped with exit 77 without it)
 set -u
 BIN=$1
 DATA=${GYROARRAY_SHARED_DATA_DIR:-${2:-}}
+MODE=${3:-}
 PY=/usr/bin/python3
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
@@ -25,6 +27,7 @@ expect() {
   fi
 }
 
+if [[ "$MODE" != "real" ]]; then  # the cases on generated files
 $PY - "$T" <<'PY'
 import sys, numpy as np
 d = sys.argv[1]; r = np.random.default_rng(16)
@@ -102,9 +105,16 @@ else
 fi
 expect 2 "--kalibr: a Kalibr imu.yaml describes one IMU" "$BIN" characterize "$T/ok.csv" "$T/ok2.csv" --time-name t --kalibr "$T/imu.yaml"
 
-# The shared recording, damaged (skipped without it).
+fi
+
+# The shared recording, damaged: its own ctest entry (recorded_cli_real_data, mode
+# "real"), which exits 77 (ctest: Skipped) without the recording.
 MAT="$DATA/mpu6050_static_10min.mat"
-if [[ -n "$DATA" && -f "$MAT" ]]; then
+if [[ "$MODE" == "real" && ! ( -n "$DATA" && -f "$MAT" ) ]]; then
+  echo "skipped: the damaged-.mat cases ($MAT not found; set GYROARRAY_SHARED_DATA_DIR)"
+  exit 77
+fi
+if [[ "$MODE" == "real" ]]; then
   $PY - "$MAT" "$T" <<'PY'
 import struct, sys
 b = bytearray(open(sys.argv[1], "rb").read())
@@ -116,8 +126,6 @@ PY
   expect 2 "chunk dimensions (4, 16779249)" "$BIN" check "$T/chunk.mat" --time-col 1
   expect 2 "claims shape (4, 100000000)" "$BIN" check "$T/space.mat" --time-col 1
   expect 2 "reads as 65067 channels of 4 samples" "$BIN" check "$MAT" --format hdf5 --dataset gyroBuffer
-else
-  echo "skipped: the damaged-.mat cases ($MAT not found; set GYROARRAY_SHARED_DATA_DIR)"
 fi
 
 if [[ $fails -gt 0 ]]; then
