@@ -168,8 +168,13 @@ void report(const SimulateArgs& a, const geometry::SensorArray& array, const sim
   std::string t;
   t += fmt::format("gyroarray simulate: {} ({} rows), {:g} Hz, {:g} s x {} trials, seed {}\n", label,
                    s.rows, o.rate_hz, o.duration_s, o.trials, o.seed);
-  t += fmt::format("  white sigma {:g} deg/s per sample (ARW {:.4g} deg/sqrt(h))", sigma,
-                   sim::arw_from_sigma(sigma, o.rate_hz));
+  const double sigma_hi = std::sqrt(array.R().diagonal().maxCoeff());
+  if (sigma_hi > sigma * (1.0 + 1e-12))  // rows with different noise: their range
+    t += fmt::format("  white sigma {:g} to {:g} deg/s per sample over the rows (ARW {:.4g} to {:.4g} deg/sqrt(h))",
+                     sigma, sigma_hi, sim::arw_from_sigma(sigma, o.rate_hz), sim::arw_from_sigma(sigma_hi, o.rate_hz));
+  else
+    t += fmt::format("  white sigma {:g} deg/s per sample (ARW {:.4g} deg/sqrt(h))", sigma,
+                     sim::arw_from_sigma(sigma, o.rate_hz));
   if (o.quantization != sim::Quantization::kNone)
     t += fmt::format(", quantization {:g} deg/s ({})", o.quant_step_dps,
                      o.quantization == sim::Quantization::kTruncate ? "truncate" : "round");

@@ -94,6 +94,11 @@ LABELS = {
     "fdi.window_samples": ("parity-test window", "samples"),
     "fdi.false_alarm_probability": ("design false-alarm probability", None),
     "fdi.missed_detection_probability": ("design missed-detection probability", None),
+    "isolability.limit": ("isolability limit (largest |cos| or minimum detectable step)", None),
+    "isolability.weight": ("isolability weight in the objective", None),
+    "false_alarm_probability": ("design false-alarm probability", None),
+    "missed_detection_probability": ("design missed-detection probability", None),
+    "max_size": ("largest number of gyros", None),
 }
 # Keys with a list index: (pattern, words with {i} = the 1-based index, unit).
 LABEL_PATTERNS = [
