@@ -42,3 +42,10 @@ runs:
     min_size: 1
     max_size: 3
     objective: trace
+  - kind: exhaustive_search
+    name: isolable
+    platform: icosahedron
+    sensor: single-axis
+    min_size: 4
+    max_size: 8
+    isolability: {metric: max_cos, limit: 0.5}
