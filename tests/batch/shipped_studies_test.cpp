@@ -249,6 +249,25 @@ void check_on_closed_form(const Group& det, const std::string& rate, double clos
 
 }  // namespace
 
+TEST_CASE("shipped study isolability_design: isolability costs the test bed 0.44 % of trace; six free "
+          "axes reach the Welch bound; the weighted sum is a tight frame that is also the most isolable",
+          "[studies][shipped][isolability]") {
+  const auto r = run_shipped("isolability_design");
+  const double isolable = dv(r->run("0000_testbed_8_isolable").groups.at("by_size"), "best_value")[0];
+  const double precise = dv(r->run("0001_testbed_8_precise").groups.at("by_size"), "best_value")[0];
+  CHECK(isolable == Approx(5.638887527e-4).epsilon(1e-9));
+  CHECK(precise == Approx(5.614081729e-4).epsilon(1e-9));
+  CHECK(isolable > precise);
+  // Icosahedron normals: no 5-7 axis set has max_cos <= 0.5; at k = 8 the best one is
+  // 1.88e-3 (deg/s)^2, above the tight-frame 9 sigma^2 / 8 = 1.8e-3.
+  const Group& normals = r->run("0002_normals_isolable").groups.at("by_size");
+  for (std::size_t k = 0; k < 3; ++k) CHECK(std::isinf(dv(normals, "best_value")[k]));
+  CHECK(dv(normals, "best_value")[3] == Approx(1.88e-3).epsilon(1e-9));
+  CHECK(d0(r->run("0003_six_max_cos"), "value") == Approx(1.0 / std::sqrt(5.0)).epsilon(1e-6));
+  CHECK(d0(r->run("0004_six_trace_and_cos"), "value") ==
+        Approx(9 * 0.04 * 0.04 / 6 + 1e-3 / std::sqrt(5.0)).epsilon(1e-6));
+}
+
 TEST_CASE("shipped study fdi_six_gyros: cone |cos| 2/3, dodecahedron 1/sqrt 5; simulated false alarms "
           "and detections on their chi-square closed forms; isolation at twice the MDF",
           "[studies][shipped][fdi]") {
