@@ -266,7 +266,9 @@ void add_optimize_command(CLI::App& app) {
       "  gyroarray optimize --n 4 --sensor triad --sigma-xyz 0.03,0.04,0.06\n"
       "  gyroarray optimize --n 6 --objective fault --out fault6.yaml\n"
       "  gyroarray optimize --n 5 --min-elevation 10 --max-elevation 60 --min-angle 40\n"
-      "  gyroarray optimize --n 8 --algorithm mlsl --seed 7 --json");
+      "  gyroarray optimize --n 8 --algorithm mlsl --seed 7 --json\n"
+      "  gyroarray optimize --n 6 --objective max_cos     # isolability: the Welch bound 1/sqrt 5\n"
+      "  gyroarray optimize --n 6 --isolability max_cos --isolability-weight 1e-3");
   cmd->add_option("--n", args->n, "number of free sensors")->capture_default_str();
   cmd->add_option("--sensor", args->sensor, "single-axis or triad")->capture_default_str();
   cmd->add_option("--sigma", args->sigma_dps, "1-sigma of every axis [deg/s]")->capture_default_str();

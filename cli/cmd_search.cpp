@@ -394,7 +394,10 @@ void add_search_command(CLI::App& app) {
       "  gyroarray search --sigma-xyz 0.03,0.04,0.06 --max-size 8   # anisotropic triads\n"
       "  gyroarray search --sensor single-axis --max-size 20   # face normals; tight frames\n"
       "  gyroarray search --testbed --sensor-sigmas '...'   # which k of the 12 mounted gyros\n"
-      "  gyroarray search --objective fault --max-size 6 --json --out-dir results/search");
+      "  gyroarray search --objective fault --max-size 6 --json --out-dir results/search\n"
+      "  gyroarray search --sensor single-axis --platform dodecahedron --objective max_cos   # isolability\n"
+      "  gyroarray search --testbed --sigma-xyz 0.03,0.04,0.06 --min-size 8 --max-size 8 \\\n"
+      "      --isolability max_cos --isolability-limit 0.21   # most precise 8 with max_cos <= 0.21");
   cmd->add_option("--platform", args->platform,
                   "icosahedron, tetrahedron, cube, octahedron, dodecahedron, truncated_icosahedron")
       ->capture_default_str();
