@@ -7,6 +7,21 @@ add_library(gyroarray_catch_main STATIC ${PROJECT_SOURCE_DIR}/tests/support/catc
 target_link_libraries(gyroarray_catch_main PUBLIC Catch2::Catch2 PRIVATE gyroarray_warnings
                       gyroarray_sanitize)
 
+# out = TRUE when one of the test sources (relative to this folder) matches `pattern`.
+function(gyroarray_sources_have out pattern)
+  set(found FALSE)
+  foreach(src ${ARGN})
+    set(text "")
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+      file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${src} text)
+    endif()
+    if(text MATCHES "${pattern}")
+      set(found TRUE)
+    endif()
+  endforeach()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
+
 function(gyroarray_add_tests name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
@@ -19,32 +34,14 @@ function(gyroarray_add_tests name)
   set_tests_properties(${name} PROPERTIES LABELS fast)
   # Register the slow half only when some source has a [slow] case (so no ctest entry
   # ever runs zero test cases); --warn NoTests makes an empty match a failure.
-  set(has_slow FALSE)
-  foreach(src ${T_SOURCES})
-    set(text "")
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
-      file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${src} text)
-    endif()
-    if(text MATCHES "\\[slow\\]")
-      set(has_slow TRUE)
-    endif()
-  endforeach()
+  gyroarray_sources_have(has_slow "\\[slow\\]" ${T_SOURCES})
   if(has_slow)
     add_test(NAME ${name}_slow COMMAND ${name} "[slow]~[real]" --order decl --warn NoTests)
     set_tests_properties(${name}_slow PROPERTIES LABELS slow)
   endif()
   # The cases that read the real recording ([real]): their own entry, reported as
   # Skipped (exit 77) when ../shared/data is absent.
-  set(has_real FALSE)
-  foreach(src ${T_SOURCES})
-    set(text "")
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
-      file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${src} text)
-    endif()
-    if(text MATCHES "\\[real\\]")
-      set(has_real TRUE)
-    endif()
-  endforeach()
+  gyroarray_sources_have(has_real "\\[real\\]" ${T_SOURCES})
   if(has_real)
     add_test(NAME ${name}_real_data
              COMMAND bash ${PROJECT_SOURCE_DIR}/tests/run_real_data.sh
