@@ -640,6 +640,22 @@ std::string table_reproducer(const std::string& name) {
   return bytes.substr(1);
 }
 
+/// The error of importing dataset `dataset` of the committed table reproducer `name`,
+/// written as `file` (empty when the import does not refuse it).
+std::string hdf5_reproducer_error(const std::string& name, const std::string& file, const std::string& dataset) {
+  TempDir dir("reproducer");
+  const std::string path = dir.write(file, table_reproducer(name));
+  ImportOptions o;
+  o.format = FileFormat::kHdf5;
+  o.dataset = dataset;
+  try {
+    import_file(path, o);
+  } catch (const InvalidInput& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 TEST_CASE("import: a file on which libhdf5 itself crashes is refused with a message (fuzzing "
@@ -647,13 +663,8 @@ TEST_CASE("import: a file on which libhdf5 itself crashes is refused with a mess
           "[io][import][hdf5][hostile]") {
   // fuzz/regressions/table/hdf5_btree_segv: a damaged group B-tree that makes libhdf5
   // 1.10.8 (and h5py) die by SIGSEGV in H5F__accum_read; byte 0 is the fuzzer's selector.
-  TempDir dir("segv");
-  const std::string path = dir.write("bad.h5", table_reproducer("hdf5_btree_segv"));
-  ImportOptions o;
-  o.format = FileFormat::kHdf5;
-  o.dataset = "/rate_dps";
-  CHECK_THROWS_WITH(import_file(path, o), Catch::Contains("bad.h5: libhdf5 crashed reading the file's metadata") &&
-                                              Catch::Contains("damaged"));
+  CHECK_THAT(hdf5_reproducer_error("hdf5_btree_segv", "bad.h5", "/rate_dps"),
+             Catch::Contains("bad.h5: libhdf5 crashed reading the file's metadata") && Catch::Contains("damaged"));
 }
 
 TEST_CASE("import: a compact dataset whose header stores less than its shape is refused (fuzzing "
@@ -662,13 +673,9 @@ TEST_CASE("import: a compact dataset whose header stores less than its shape is 
   // fuzz/regressions/table/hdf5_compact_header_short: /data/imu (3 x 40 doubles) with a
   // compact layout that stores 0 bytes; libhdf5 1.10.8 copies from a null buffer
   // (SIGSEGV in H5D__select_read) unless the layout is compared with the shape first.
-  TempDir dir("compact");
-  const std::string path = dir.write("short.h5", table_reproducer("hdf5_compact_header_short"));
-  ImportOptions o;
-  o.format = FileFormat::kHdf5;
-  o.dataset = "/data/imu";
-  CHECK_THROWS_WITH(import_file(path, o), Catch::Contains("short.h5: '/data/imu' of shape (3, 40) needs 960 bytes "
-                                                          "but its header stores 0: the file is damaged"));
+  CHECK_THAT(hdf5_reproducer_error("hdf5_compact_header_short", "short.h5", "/data/imu"),
+             Catch::Contains("short.h5: '/data/imu' of shape (3, 40) needs 960 bytes "
+                             "but its header stores 0: the file is damaged"));
 }
 
 TEST_CASE("import: without line numbers the values are the same, and checks refuse the recording",
