@@ -96,14 +96,14 @@ void run_geometry(const GeometryArgs& a) {
     if (a.single_axis) {
       Sensor s = single_axis_along(platform.face_frame(rf, rp).transpose() *
                                        platform.faces()[faces[i]].normal,
-                                   sig(0), names[i]);
+                                   names[i]);
       sensors.push_back(s);
     } else {
-      sensors.push_back(triad_on_face(platform, faces[i], pos, sig, rf, rp,
+      sensors.push_back(triad_on_face(platform, faces[i], pos, rf, rp,
                                       names[i] + fmt::format(" pos {}", pos + 1)));
     }
   }
-  const SensorArray array(sensors);
+  const SensorArray array(sensors, geometry::axis_sigmas(sensors, sig));
   const Analysis an = analyze(array);
   out["array"] = io::to_json(array);
   out["analysis"] = io::to_json(an);
@@ -122,7 +122,7 @@ void run_geometry(const GeometryArgs& a) {
                         "mean 1-sigma", "IM %", "efficiency");
     for (std::size_t k = 1; k <= sensors.size(); ++k) {
       const std::vector<Sensor> sub(sensors.begin(), sensors.begin() + static_cast<long>(k));
-      const Analysis ak = analyze(SensorArray(sub));
+      const Analysis ak = analyze(SensorArray(sub, geometry::axis_sigmas(sub, sig)));
       const double im = ak.improvement_percent ? *ak.improvement_percent : 0.0;
       text += fmt::format("  {:>3}  {:12.6g}  {:14.6g}  {:8.2f}  {:10.6f}\n", k, ak.trace,
                           ak.mean_sigma_dps, im, ak.efficiency ? *ak.efficiency : 0.0);

@@ -92,7 +92,15 @@ optim::GeometryProblem problem_from_flags(const OptimizeArgs& a) {
   if (kind == FreeKind::kSingleAxis && !a.sigma_xyz.empty())
     throw InvalidInput("--sigma-xyz: only for triads (single-axis sensors take --sigma)");
   p.free = identical_free_sensors(kind, a.n, sigma_xyz_from_flags(a), per_sensor);
-  if (!a.fixed_file.empty()) p.fixed = io::parse_array(io::YNode::load_file(a.fixed_file)).sensors();
+  if (!a.fixed_file.empty()) {
+    try {
+      p.fixed = geometry::sensor_specs(io::parse_array(io::YNode::load_file(a.fixed_file)));
+    } catch (const io::YamlError&) {
+      throw;
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(fmt::format("--fixed {}: {}", a.fixed_file, e.what()));
+    }
+  }
   p.objective.kind = objective_kind_from_string(a.objective);
   p.objective.faults = a.faults;
   const auto w = parse_number_list(a.weights, "--weights");
@@ -176,7 +184,7 @@ std::string free_sensors_text(const optim::GeometryProblem& p, const optim::Opti
   free = nlohmann::json::array();
   std::size_t ia = 0, it = 0;
   for (std::size_t i = 0; i < p.free.size(); ++i) {
-    const geometry::Sensor& s = r.sensors[i];
+    const geometry::Sensor& s = r.sensors[i].sensor;
     if (p.free[i].kind == optim::FreeKind::kSingleAxis) {
       const Eigen::Vector2d ae = r.az_el_deg[ia++];
       const Eigen::Vector3d d = s.axes[0].direction_body;

@@ -103,8 +103,8 @@ void register_optimize_kind() {
           const double alpha = 0.05 * i;
           std::vector<geometry::Sensor> s;
           for (const auto& ax : geometry::cone_axes(static_cast<int>(n), alpha))
-            s.push_back(geometry::single_axis_along(ax, sig(0)));
-          const double v = optim::array_objective(gp.objective, geometry::SensorArray(s));
+            s.push_back(geometry::single_axis_along(ax));
+          const double v = optim::array_objective(gp.objective, geometry::SensorArray(s, sig(0)));
           if (std::isfinite(v) && !(v >= cone_best)) {
             cone_best = v;
             cone_angle = alpha;

@@ -62,10 +62,9 @@ RunOutput search_output(const optim::SearchPlan& plan, const optim::SearchSummar
       const geometry::Analysis a = geometry::analyze(optim::configuration_array(problem, r.best));
       sigma = a.mean_sigma_dps;
       // IM against one sensor of the first site (thesis (5.3)).
-      const geometry::Sensor& s0 = problem.sites.front().sensor_model;
-      double ref = 0;
-      for (const auto& ax : s0.axes) ref += ax.sigma_dps;
-      ref /= s0.axis_count();
+      const optim::Site& s0 = problem.sites.front();
+      const int n0 = s0.sensor_model.axis_count();
+      const double ref = s0.sigma_xyz_dps.head(n0).mean();
       im = geometry::improvement_percent(ref, sigma);
     }
     best_sigma.push_back(sigma);

@@ -19,8 +19,8 @@ geometry::SensorArray triads(int count, double sigma_dps) {
   const geometry::Platform ico = geometry::icosahedron();
   std::vector<geometry::Sensor> s;
   for (int f = 0; f < count; ++f)
-    s.push_back(geometry::triad_on_face(ico, f, 0, Eigen::Vector3d::Constant(sigma_dps)));
-  return geometry::SensorArray(s);
+    s.push_back(geometry::triad_on_face(ico, f, 0));
+  return geometry::SensorArray(s, sigma_dps);
 }
 
 // The benchmark pipeline: white noise + bias walk + quantization + causal moving-average

@@ -13,8 +13,8 @@ int main() {
   const geometry::Platform ico = geometry::icosahedron();
   std::vector<geometry::Sensor> triads;
   for (int face_number : geometry::testbed_table2_faces())
-    triads.push_back(geometry::triad_on_face(ico, face_number - 1, 0, Eigen::Vector3d::Constant(0.04)));
-  const geometry::SensorArray array(triads);
+    triads.push_back(geometry::triad_on_face(ico, face_number - 1, 0));
+  const geometry::SensorArray array(triads, 0.04);  // white-noise 1-sigma of every axis [deg/s]
   const geometry::Analysis a = geometry::analyze(array);
 
   sim::SimOptions o;

@@ -10,7 +10,18 @@
 
 namespace gyroarray::geometry {
 
-SensorArray::SensorArray(std::vector<Sensor> sensors, Dimension dimension)
+SensorArray::SensorArray(std::vector<Sensor> sensors, double sigma_dps, Dimension dimension)
+    : SensorArray(sensors, [&] {
+        Eigen::Index rows = 0;
+        for (const Sensor& s : sensors) rows += s.axis_count();
+        return Eigen::VectorXd::Constant(rows, sigma_dps).eval();
+      }(), dimension) {}
+
+SensorArray::SensorArray(const std::vector<SensorSpec>& specs, Dimension dimension)
+    : SensorArray(sensors_of(specs), axis_sigmas(specs), dimension) {}
+
+SensorArray::SensorArray(std::vector<Sensor> sensors, const Eigen::VectorXd& sigma_row_dps,
+                         Dimension dimension)
     : sensors_(std::move(sensors)) {
   if (sensors_.empty()) throw InvalidInput("sensor array: needs at least one sensor");
   const int dim = static_cast<int>(dimension);
@@ -19,10 +30,14 @@ SensorArray::SensorArray(std::vector<Sensor> sensors, Dimension dimension)
     sensors_[s].validate();
     rows += sensors_[s].axis_count();
   }
+  if (sigma_row_dps.size() != rows)
+    throw InvalidInput("sensor array: expected one white-noise sigma per row (" + std::to_string(rows) +
+                       "), got " + std::to_string(sigma_row_dps.size()));
   H_.resize(rows, dim);
   R_ = Eigen::MatrixXd::Zero(rows, rows);
   int r = 0;
   for (std::size_t s = 0; s < sensors_.size(); ++s) {
+    first_row_.push_back(r);
     for (int a = 0; a < sensors_[s].axis_count(); ++a, ++r) {
       const SensorAxis& axis = sensors_[s].axes[a];
       if (dim == 2 && std::abs(axis.direction_body.z()) > 1e-12) {
@@ -41,7 +56,14 @@ SensorArray::SensorArray(std::vector<Sensor> sensors, Dimension dimension)
                            std::to_string(axis.direction_body.z()) + "])");
       }
       H_.row(r) = axis.direction_body.head(dim).transpose();
-      R_(r, r) = axis.sigma_dps * axis.sigma_dps;
+      const double sigma = sigma_row_dps(r);
+      if (!std::isfinite(sigma) || !(sigma > 0.0)) {
+        const std::string who = sensors_[s].name.empty() ? "sensor " + std::to_string(s + 1)
+                                                         : "sensor '" + sensors_[s].name + "'";
+        throw InvalidInput(who + " axis " + std::to_string(a + 1) + ": white-noise sigma " +
+                           std::to_string(sigma) + " deg/s; expected a finite value > 0 deg/s");
+      }
+      R_(r, r) = sigma * sigma;
       row_index_.emplace_back(static_cast<int>(s), a);
     }
   }
@@ -63,14 +85,15 @@ void SensorArray::set_noise_covariance(const Eigen::MatrixXd& R) {
     throw InvalidInput("noise covariance: not positive definite");
   }
   R_ = R;
-  sync_sensor_sigmas();
 }
 
-void SensorArray::sync_sensor_sigmas() {
-  for (int r = 0; r < rows(); ++r) {
-    const auto [s, a] = row_index_[static_cast<std::size_t>(r)];
-    sensors_[static_cast<std::size_t>(s)].axes[static_cast<std::size_t>(a)].sigma_dps = std::sqrt(R_(r, r));
-  }
+double SensorArray::axis_sigma_dps(int sensor, int axis) const {
+  if (sensor < 0 || sensor >= sensor_count() || axis < 0 ||
+      axis >= sensors_[static_cast<std::size_t>(sensor)].axis_count())
+    throw InvalidInput("sensor array: no axis " + std::to_string(axis + 1) + " on sensor " +
+                       std::to_string(sensor + 1));
+  const int r = first_row(sensor) + axis;
+  return std::sqrt(R_(r, r));
 }
 
 SensorArray SensorArray::with_white_sigma(double sigma_dps) const {
@@ -81,7 +104,6 @@ SensorArray SensorArray::with_white_sigma(double sigma_dps) const {
   // R' = sigma^2 C with C the correlation matrix of R: every correlation is kept.
   out.R_ = (sigma_dps * sigma_dps) * s.cwiseInverse().asDiagonal() * R_ * s.cwiseInverse().asDiagonal();
   out.R_.diagonal().setConstant(sigma_dps * sigma_dps);
-  out.sync_sensor_sigmas();
   return out;
 }
 
@@ -99,7 +121,6 @@ SensorArray SensorArray::with_white_sigmas(const Eigen::VectorXd& sigma_dps) con
   const Eigen::VectorXd scale = sigma_dps.cwiseQuotient(s);
   out.R_ = scale.asDiagonal() * R_ * scale.asDiagonal();
   out.R_.diagonal() = sigma_dps.cwiseProduct(sigma_dps);
-  out.sync_sensor_sigmas();
   return out;
 }
 
@@ -118,6 +139,19 @@ void SensorArray::set_correlation(int row_a, int row_b, double rho) {
 
 bool SensorArray::diagonal_noise() const {
   return (R_ - Eigen::MatrixXd(R_.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
+}
+
+std::vector<SensorSpec> sensor_specs(const SensorArray& array) {
+  if (!array.diagonal_noise())
+    throw InvalidInput("the noise covariance has correlations between axes; these sensors take "
+                       "independent axes (sigma_dps per axis) only");
+  std::vector<SensorSpec> out;
+  for (int i = 0; i < array.sensor_count(); ++i) {
+    SensorSpec s{array.sensors()[static_cast<std::size_t>(i)], Eigen::Vector3d::Constant(1.0)};
+    for (int a = 0; a < s.sensor.axis_count(); ++a) s.sigma_xyz_dps(a) = array.axis_sigma_dps(i, a);
+    out.push_back(std::move(s));
+  }
+  return out;
 }
 
 void AnalysisOptions::validate() const {

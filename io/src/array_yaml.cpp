@@ -35,7 +35,7 @@ double single_sigma(const YNode& node) {
 }
 }  // namespace
 
-Sensor parse_sensor(const YNode& node, const std::string& default_platform) {
+geometry::SensorSpec parse_sensor(const YNode& node, const std::string& default_platform) {
   if (!node.is_map()) node.fail("expected a sensor map with a 'type' key");
   const std::string type =
       node.get_choice("type", {"az_el", "axis", "planar", "triad", "face"}, "");
@@ -44,19 +44,19 @@ Sensor parse_sensor(const YNode& node, const std::string& default_platform) {
   try {
     if (type == "az_el") {
       node.expect_keys({"type", "name", "azimuth_deg", "elevation_deg", "sigma_dps"});
-      return geometry::single_axis_az_el(node.required("azimuth_deg").as_double(),
-                                         node.required("elevation_deg").as_double(),
-                                         single_sigma(node), name);
+      return {geometry::single_axis_az_el(node.required("azimuth_deg").as_double(),
+                                          node.required("elevation_deg").as_double(), name),
+              Eigen::Vector3d::Constant(single_sigma(node))};
     }
     if (type == "axis") {
       node.expect_keys({"type", "name", "direction", "sigma_dps"});
-      return geometry::single_axis_along(node.required("direction").as_vector3(),
-                                         single_sigma(node), name);
+      return {geometry::single_axis_along(node.required("direction").as_vector3(), name),
+              Eigen::Vector3d::Constant(single_sigma(node))};
     }
     if (type == "planar") {
       node.expect_keys({"type", "name", "elevation_deg", "sigma_dps"});
-      return geometry::planar_axis(node.required("elevation_deg").as_double(),
-                                   single_sigma(node), name);
+      return {geometry::planar_axis(node.required("elevation_deg").as_double(), name),
+              Eigen::Vector3d::Constant(single_sigma(node))};
     }
     if (type == "triad") {
       node.expect_keys({"type", "name", "rotation_vector_deg", "rotation_vector_rad",
@@ -70,23 +70,23 @@ Sensor parse_sensor(const YNode& node, const std::string& default_platform) {
       }
       if (node.has("rotation_vector_deg")) {
         const Eigen::Vector3d rv = node["rotation_vector_deg"].as_vector3() * (kPi / 180.0);
-        return geometry::triad_from_rotation_vector(rv, sig, name);
+        return {geometry::triad_from_rotation_vector(rv, name), sig};
       }
       if (node.has("rotation_vector_rad")) {
-        return geometry::triad_from_rotation_vector(node["rotation_vector_rad"].as_vector3(),
-                                                    sig, name);
+        return {geometry::triad_from_rotation_vector(node["rotation_vector_rad"].as_vector3(), name),
+                sig};
       }
       if (node.has("quaternion_wxyz")) {
         const std::vector<double> q = node["quaternion_wxyz"].as_doubles();
         if (q.size() != 4) node["quaternion_wxyz"].fail("expected 4 numbers [w, x, y, z]");
-        return geometry::triad_from_quaternion(Eigen::Quaterniond(q[0], q[1], q[2], q[3]), sig,
-                                               name);
+        return {geometry::triad_from_quaternion(Eigen::Quaterniond(q[0], q[1], q[2], q[3]), name),
+                sig};
       }
       const YNode m = node["matrix"];
       if (!m.is_sequence() || m.size() != 3) m.fail("expected 3 rows of 3 numbers");
       Eigen::Matrix3d R;
       for (int r = 0; r < 3; ++r) R.row(r) = m.at(r).as_vector3().transpose();
-      return geometry::triad_from_rotation(R, sig, name);
+      return {geometry::triad_from_rotation(R, name), sig};
     }
     // face
     node.expect_keys({"type", "name", "platform", "face", "position", "reference_face",
@@ -104,7 +104,7 @@ Sensor parse_sensor(const YNode& node, const std::string& default_platform) {
     const int pos = static_cast<int>(node.get_int("position", 1)) - 1;
     const int rf = static_cast<int>(node.get_int("reference_face", 1)) - 1;
     const int rp = static_cast<int>(node.get_int("reference_position", 1)) - 1;
-    return geometry::triad_on_face(platform, face, pos, triad_sigmas(node), rf, rp, name);
+    return {geometry::triad_on_face(platform, face, pos, rf, rp, name), triad_sigmas(node)};
   } catch (const YamlError&) {
     throw;
   } catch (const InvalidInput& e) {
@@ -118,7 +118,7 @@ SensorArray parse_array(const YNode& node) {
   const std::string platform = node.get_string("platform", "");
   const YNode list = node.required("sensors");
   if (!list.is_sequence() || list.size() == 0) list.fail("expected a non-empty list of sensors");
-  std::vector<Sensor> sensors;
+  std::vector<geometry::SensorSpec> sensors;
   for (std::size_t i = 0; i < list.size(); ++i) sensors.push_back(parse_sensor(list.at(i), platform));
   SensorArray array = [&] {
     try {
@@ -171,13 +171,15 @@ std::string array_to_yaml(const SensorArray& array) {
                      array.dimension() == 2   ? "planar"
                      : array.dimension() == 1 ? "axial"
                                               : "spatial");
-  for (const Sensor& s : array.sensors()) {
+  for (int i = 0; i < array.sensor_count(); ++i) {
+    const Sensor& s = array.sensors()[static_cast<std::size_t>(i)];
+    const auto sigma = [&](int axis) { return array.axis_sigma_dps(i, axis); };
     const std::string name = s.name.empty() ? "" : fmt::format("name: \"{}\", ", s.name);
     if (s.axis_count() == 1) {
       const Eigen::Vector3d& d = s.axes[0].direction_body;
       out += fmt::format("  - {{type: axis, {}direction: [{:.17g}, {:.17g}, {:.17g}], "
                          "sigma_dps: {:.17g}}}\n",
-                         name, d.x(), d.y(), d.z(), s.axes[0].sigma_dps);
+                         name, d.x(), d.y(), d.z(), sigma(0));
     } else if (s.axis_count() == 3) {
       out += fmt::format("  - {{type: triad, {}matrix: [", name);
       for (int r = 0; r < 3; ++r) {
@@ -185,8 +187,8 @@ std::string array_to_yaml(const SensorArray& array) {
                            s.axes[0].direction_body(r), s.axes[1].direction_body(r),
                            s.axes[2].direction_body(r));
       }
-      out += fmt::format("], sigma_dps: [{:.17g}, {:.17g}, {:.17g}]}}\n", s.axes[0].sigma_dps,
-                         s.axes[1].sigma_dps, s.axes[2].sigma_dps);
+      out += fmt::format("], sigma_dps: [{:.17g}, {:.17g}, {:.17g}]}}\n", sigma(0), sigma(1),
+                         sigma(2));
     } else {
       throw InvalidInput("array_to_yaml: two-axis sensors have no YAML form yet");
     }

@@ -50,17 +50,19 @@ json to_json(const geometry::SensorArray& array) {
   j["H"] = to_json(array.H());
   j["R_dps2"] = to_json(array.R());
   json sensors = json::array();
-  for (const auto& s : array.sensors()) {
+  for (int i = 0; i < array.sensor_count(); ++i) {
+    const geometry::Sensor& s = array.sensors()[static_cast<std::size_t>(i)];
     json js;
     js["name"] = s.name;
     json axes = json::array();
-    for (const auto& ax : s.axes) {
+    for (int a = 0; a < s.axis_count(); ++a) {
+      const geometry::SensorAxis& ax = s.axes[static_cast<std::size_t>(a)];
       const Eigen::Vector2d ae = geometry::az_el_deg(ax.direction_body);
       axes.push_back({{"direction_body", {ax.direction_body.x(), ax.direction_body.y(),
                                           ax.direction_body.z()}},
                       {"azimuth_deg", ae(0)},
                       {"elevation_deg", ae(1)},
-                      {"sigma_dps", ax.sigma_dps}});
+                      {"sigma_dps", array.axis_sigma_dps(i, a)}});  // sqrt(R_rr)
     }
     js["axes"] = axes;
     sensors.push_back(js);

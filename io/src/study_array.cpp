@@ -54,8 +54,8 @@ std::vector<double> measured_list(const YNode& entry, const char* key, std::size
   return out;
 }
 
-void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>& sensors,
-                          std::vector<MeasuredAxisTerms>& terms) {
+void apply_measured_noise(const YNode& file_node, const std::vector<geometry::Sensor>& sensors,
+                          Eigen::VectorXd& sigma_rows, std::vector<MeasuredAxisTerms>& terms) {
   const std::string path = file_node.as_path();
   const YNode doc = [&] {
     try {
@@ -68,6 +68,7 @@ void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>&
   if (list.size() < sensors.size())
     file_node.fail("the file has " + std::to_string(list.size()) + " sensors, the array " +
                    std::to_string(sensors.size()));
+  Eigen::Index row = 0;
   for (std::size_t i = 0; i < sensors.size(); ++i) {
     const std::vector<double> sig = list.at(i).required("sigma_dps").as_doubles();
     if (static_cast<int>(sig.size()) != sensors[i].axis_count())
@@ -75,7 +76,7 @@ void apply_measured_noise(const YNode& file_node, std::vector<geometry::Sensor>&
                                    " values (one per axis of sensor " + std::to_string(i + 1) + ")");
     for (std::size_t a = 0; a < sig.size(); ++a) {
       if (!(sig[a] > 0)) list.at(i)["sigma_dps"].fail("expected sigma_dps > 0 deg/s");
-      sensors[i].axes[a].sigma_dps = sig[a];
+      sigma_rows(row++) = sig[a];
     }
     // K [deg/h/sqrt(h)] -> deg/s/sqrt(s): / (3600 x 60); B [deg/h] -> deg/s: / 3600.
     const std::vector<double> K = measured_list(list.at(i), "rate_random_walk_deg_h_rt_h", sig.size(), 1.0 / 216000.0);
@@ -173,10 +174,11 @@ StudyArray parse_study_array(const YNode& node) {
   const int rf = static_cast<int>(node.get_int_in("reference_face", 1, 1, nf)) - 1;
   const int rp = static_cast<int>(node.get_int_in("reference_position", 1, 1, platform.mounting_positions(rf))) - 1;
   try {
-    std::vector<geometry::Sensor> sensors =
-        geometry::sensors_on_faces(platform, faces, positions, kind, sig, rf, rp);
-    if (node.has("measured_noise")) apply_measured_noise(node["measured_noise"], sensors, out.measured_terms);
-    out.array = geometry::SensorArray(sensors);
+    std::vector<geometry::Sensor> sensors = geometry::sensors_on_faces(platform, faces, positions, kind, rf, rp);
+    Eigen::VectorXd sigma_rows = geometry::axis_sigmas(sensors, sig);
+    if (node.has("measured_noise"))
+      apply_measured_noise(node["measured_noise"], sensors, sigma_rows, out.measured_terms);
+    out.array = geometry::SensorArray(std::move(sensors), sigma_rows);
   } catch (const YamlError&) {
     throw;
   } catch (const InvalidInput& e) {

@@ -102,8 +102,10 @@ AxisSet axes_at(const GeometryProblem& p, const double* x) {
     off += params_of(p, s);
   }
   for (std::size_t i = 0; i < p.fixed.size(); ++i) {
-    for (const auto& a : p.fixed[i].axes) {
-      out.axes.push_back({a.direction_body, 1.0 / (a.sigma_dps * a.sigma_dps),
+    const geometry::SensorSpec& f = p.fixed[i];
+    for (int k = 0; k < f.sensor.axis_count(); ++k) {
+      const double sg = f.sigma_xyz_dps(k);
+      out.axes.push_back({f.sensor.axes[static_cast<std::size_t>(k)].direction_body, 1.0 / (sg * sg),
                           static_cast<int>(p.free.size() + i)});
       out.jac.emplace_back(3, 0);
       out.offset.push_back(-1);
@@ -543,8 +545,13 @@ void GeometryProblem::validate() const {
     if (s.kind == FreeKind::kTriad && dimension == geometry::Dimension::kPlanar)
       throw FieldError("sensor", "a planar array cannot hold a 3-axis gyro (use single-axis)");
   }
-  for (const auto& s : fixed) {
+  for (std::size_t i = 0; i < fixed.size(); ++i) {
+    const geometry::Sensor& s = fixed[i].sensor;
     s.validate();
+    for (int c = 0; c < s.axis_count(); ++c)
+      if (!(fixed[i].sigma_xyz_dps(c) > 0.0) || !std::isfinite(fixed[i].sigma_xyz_dps(c)))
+        throw FieldError("fixed", "fixed sensor " + std::to_string(i + 1) +
+                                      ": expected sigma_dps > 0 deg/s on every axis");
     if (dimension == geometry::Dimension::kPlanar) {
       for (const auto& a : s.axes)
         if (std::abs(a.direction_body.z()) > 1e-12)
@@ -564,7 +571,7 @@ void GeometryProblem::validate() const {
   // directions): fewer can never give a finite objective.
   int axes = 0;
   for (const FreeSensor& s : free) axes += s.kind == FreeKind::kTriad ? 3 : 1;
-  for (const auto& s : fixed) axes += s.axis_count();
+  for (const auto& s : fixed) axes += s.sensor.axis_count();
   const int d = static_cast<int>(dimension);
   if (axes < d)
     throw FieldError("n", std::to_string(axes) + " sensor axes cannot observe the " +
@@ -773,17 +780,17 @@ void fill_geometry(const GeometryProblem& problem, const std::vector<double>& x,
       // Report the equivalent rotation vector with angle in [0, pi].
       const Eigen::Matrix3d R_body_sensor = geometry::rotation_from_vector(r);
       out.rotation_vectors_rad.push_back(geometry::rotation_vector_from(R_body_sensor));
-      out.sensors.push_back(geometry::triad_from_rotation(R_body_sensor, s.sigma_xyz_dps, s.name));
+      out.sensors.push_back({geometry::triad_from_rotation(R_body_sensor, s.name), s.sigma_xyz_dps});
     } else if (planar) {
       const double el_deg = rad_to_deg(std::remainder(x[off], kPi));
       out.az_el_deg.emplace_back(0.0, el_deg);
-      out.sensors.push_back(geometry::planar_axis(el_deg, s.sigma_xyz_dps(0), s.name));
+      out.sensors.push_back({geometry::planar_axis(el_deg, s.name), s.sigma_xyz_dps});
     } else {
       const double az = x[off], el = x[off + 1];
       const Eigen::Vector3d axis_body(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
                                       std::sin(el));
       out.az_el_deg.push_back(geometry::az_el_deg(axis_body));
-      out.sensors.push_back(geometry::single_axis_along(axis_body, s.sigma_xyz_dps(0), s.name));
+      out.sensors.push_back({geometry::single_axis_along(axis_body, s.name), s.sigma_xyz_dps});
     }
     off += static_cast<std::size_t>(params_of(problem, s));
   }

@@ -564,10 +564,11 @@ double array_parity_figure(const Objective& objective, IsolabilityMetric metric,
   return std::min(1.0, std::sqrt(best));
 }
 
-Eigen::Matrix3d sensor_information(const geometry::Sensor& sensor) {
+Eigen::Matrix3d sensor_information(const geometry::Sensor& sensor, const Eigen::Vector3d& sigma_xyz_dps) {
   Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
-  for (const geometry::SensorAxis& a : sensor.axes) {
-    J.noalias() += a.direction_body * a.direction_body.transpose() / (a.sigma_dps * a.sigma_dps);
+  for (int i = 0; i < sensor.axis_count(); ++i) {
+    const geometry::SensorAxis& a = sensor.axes[static_cast<std::size_t>(i)];
+    J.noalias() += a.direction_body * a.direction_body.transpose() / (sigma_xyz_dps(i) * sigma_xyz_dps(i));
   }
   return J;
 }

@@ -57,11 +57,12 @@ void fill_site_tables(Impl& im, const SearchProblem& problem) {
   for (int s = 0; s < im.n_sites; ++s) {
     const Site& site = problem.sites[static_cast<std::size_t>(s)];
     im.site_group[static_cast<std::size_t>(s)] = site.group;
-    const Eigen::Matrix3d J = sensor_information(site.sensor_model);
+    const Eigen::Matrix3d J = sensor_information(site.sensor_model, site.sigma_xyz_dps);
     const Sym6 j{J(0, 0), J(0, 1), J(0, 2), J(1, 1), J(1, 2), J(2, 2)};
     im.site_info.push_back(j);
     std::vector<Eigen::Vector3d> rows;
-    for (const geometry::SensorAxis& a : site.sensor_model.axes) rows.push_back(a.direction_body / a.sigma_dps);
+    for (int a = 0; a < site.sensor_model.axis_count(); ++a)
+      rows.push_back(site.sensor_model.axes[static_cast<std::size_t>(a)].direction_body / site.sigma_xyz_dps(a));
     im.site_whitened_axes.push_back(std::move(rows));
     const double v[6] = {j.xx, j.xy, j.xz, j.yy, j.yz, j.zz};
     for (std::size_t c = 0; c < 6; ++c) im.site_info_soa[c].push_back(v[c]);

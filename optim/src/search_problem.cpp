@@ -23,20 +23,27 @@ void SearchProblem::validate() const {
     }
     g_prev = s.group;
     s.sensor_model.validate();
+    for (int a = 0; a < s.sensor_model.axis_count(); ++a)
+      if (!std::isfinite(s.sigma_xyz_dps(a)) || !(s.sigma_xyz_dps(a) > 0.0))
+        throw InvalidInput("search problem: site " + std::to_string(i + 1) + " ('" + s.label +
+                           "'): expected sigma_dps > 0 deg/s on every axis");
   }
 }
 
 geometry::SensorArray configuration_array(const SearchProblem& problem,
                                           const Configuration& configuration) {
   std::vector<geometry::Sensor> sensors;
+  std::vector<Eigen::Vector3d> sigmas;
   for (int s : configuration.sites) {
     if (s < 0 || s >= static_cast<int>(problem.sites.size()))
       throw InvalidInput("configuration: site index out of range");
     geometry::Sensor m = problem.sites[static_cast<std::size_t>(s)].sensor_model;
     m.name = problem.sites[static_cast<std::size_t>(s)].label;
     sensors.push_back(m);
+    sigmas.push_back(problem.sites[static_cast<std::size_t>(s)].sigma_xyz_dps);
   }
-  return geometry::SensorArray(sensors);
+  const Eigen::VectorXd sigma_rows = geometry::axis_sigmas(sensors, sigmas);
+  return geometry::SensorArray(std::move(sensors), sigma_rows);
 }
 
 std::vector<Eigen::Matrix3d> rotation_group(const geometry::Platform& platform) {
@@ -124,8 +131,9 @@ SearchProblem identical_triads(const geometry::Platform& platform,
       s.face = f;
       s.position = q;
       s.label = "face " + std::to_string(f + 1) + " pos " + std::to_string(q + 1);
-      s.sensor_model = geometry::triad_on_face(platform, f, q, sigma_xyz_dps, reference_face_index,
+      s.sensor_model = geometry::triad_on_face(platform, f, q, reference_face_index,
                                                reference_position_index, s.label);
+      s.sigma_xyz_dps = sigma_xyz_dps;
       p.sites.push_back(std::move(s));
     }
   }
@@ -146,7 +154,8 @@ SearchProblem single_axis_normals(const geometry::Platform& platform, double sig
     s.label = "face " + std::to_string(f + 1);
     const Eigen::Vector3d normal_body =
         F_ref.transpose() * platform.faces()[static_cast<std::size_t>(f)].normal;
-    s.sensor_model = geometry::single_axis_along(normal_body, sigma_dps, s.label);
+    s.sensor_model = geometry::single_axis_along(normal_body, s.label);
+    s.sigma_xyz_dps = Eigen::Vector3d::Constant(sigma_dps);
     p.sites.push_back(std::move(s));
   }
   fill_symmetry(p, platform, reference_face_index, reference_position_index);
@@ -194,10 +203,9 @@ SearchProblem mapped_triads(const geometry::Platform& platform,
     s.sensor = static_cast<int>(i);
     s.label = "gyro " + std::to_string(i + 1) + " (face " + std::to_string(s.face + 1) +
               " pos " + std::to_string(s.position + 1) + ")";
-    s.sensor_model = geometry::triad_on_face(platform, s.face, s.position,
-                                             sigma_xyz_dps[sigma_xyz_dps.size() == 1 ? 0 : i],
-                                             reference_face_index, reference_position_index,
-                                             s.label);
+    s.sensor_model = geometry::triad_on_face(platform, s.face, s.position, reference_face_index,
+                                             reference_position_index, s.label);
+    s.sigma_xyz_dps = sigma_xyz_dps[sigma_xyz_dps.size() == 1 ? 0 : i];
     p.sites.push_back(std::move(s));
   }
   fill_symmetry(p, platform, reference_face_index, reference_position_index);

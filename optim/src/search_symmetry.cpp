@@ -45,7 +45,7 @@ std::vector<int> site_permutation(const SearchProblem& p, const Eigen::Matrix3d&
           const auto& au = su.sensor_model.axes[static_cast<size_t>(i)];
           const double c = (R_body * at.direction_body).dot(au.direction_body);
           same = std::abs((pass == 0 ? c : std::abs(c)) - 1.0) < 1e-9 &&
-                 std::abs(at.sigma_dps - au.sigma_dps) <= 1e-12 * at.sigma_dps;
+                 std::abs(st.sigma_xyz_dps(i) - su.sigma_xyz_dps(i)) <= 1e-12 * st.sigma_xyz_dps(i);
         }
         if (same) {
           perm[static_cast<size_t>(t)] = u;

@@ -168,7 +168,7 @@ std::vector<Recording> subtract_reference(const std::vector<Recording>& recordin
   return out;
 }
 
-optim::SearchProblem listed_sensors_problem(const std::vector<geometry::Sensor>& sensors) {
+optim::SearchProblem listed_sensors_problem(const std::vector<geometry::SensorSpec>& sensors) {
   optim::SearchProblem p;
   p.description = fmt::format("{} listed sensors (fixed mounting)", sensors.size());
   for (std::size_t i = 0; i < sensors.size(); ++i) {
@@ -176,8 +176,9 @@ optim::SearchProblem listed_sensors_problem(const std::vector<geometry::Sensor>&
     s.group = static_cast<int>(i);
     s.face = static_cast<int>(i);
     s.sensor = static_cast<int>(i);
-    s.label = sensors[i].name.empty() ? fmt::format("sensor {}", i + 1) : sensors[i].name;
-    s.sensor_model = sensors[i];
+    s.label = sensors[i].sensor.name.empty() ? fmt::format("sensor {}", i + 1) : sensors[i].sensor.name;
+    s.sensor_model = sensors[i].sensor;
+    s.sigma_xyz_dps = sensors[i].sigma_xyz_dps;
     p.sites.push_back(std::move(s));
   }
   p.rotations_body = {Eigen::Matrix3d::Identity()};
@@ -436,8 +437,9 @@ ParityCheck parity_check(const optim::SearchProblem& problem,
                          const std::vector<std::vector<const std::vector<double>*>>& channels,
                          const FuseOptions& options, const FuseResult& res) {
   const fdi::DetectorOptions& dopt = *options.parity;
-  std::vector<geometry::Sensor> sensors(channels.size());
-  for (const optim::Site& site : problem.sites) sensors[static_cast<std::size_t>(site.sensor)] = site.sensor_model;
+  std::vector<geometry::SensorSpec> sensors(channels.size());
+  for (const optim::Site& site : problem.sites)
+    sensors[static_cast<std::size_t>(site.sensor)] = {site.sensor_model, site.sigma_xyz_dps};
   const geometry::SensorArray array(sensors);
   const Eigen::MatrixXd R = res.variance_factor * array.R();
   fdi::FaultDetector detector(sim::parity_space_of(array, R), dopt);
@@ -594,17 +596,20 @@ optim::SearchProblem measured_problem(const std::vector<Recording>& recordings,
                                       const std::vector<SensorCharacterization>& noise,
                                       NoiseSigma sigma) {
   if (!geometry.sensors.empty()) {
-    std::vector<geometry::Sensor> sensors = geometry.sensors;
-    if (sensors.size() != recordings.size())
+    const std::vector<geometry::Sensor>& listed = geometry.sensors;
+    if (listed.size() != recordings.size())
       throw InvalidInput(fmt::format("sensors: {} sensors for {} files (one file per sensor, in order)",
-                                     sensors.size(), recordings.size()));
-    for (std::size_t i = 0; i < sensors.size(); ++i) {
-      if (static_cast<std::size_t>(sensors[i].axis_count()) != noise[i].axes.size())
+                                     listed.size(), recordings.size()));
+    std::vector<geometry::SensorSpec> sensors;
+    for (std::size_t i = 0; i < listed.size(); ++i) {
+      if (static_cast<std::size_t>(listed[i].axis_count()) != noise[i].axes.size())
         throw InvalidInput(fmt::format("sensors: sensor {} has {} axes, {} has {} channels", i + 1,
-                                       sensors[i].axis_count(), recordings[i].source,
+                                       listed[i].axis_count(), recordings[i].source,
                                        noise[i].axes.size()));
+      geometry::SensorSpec spec{listed[i], Eigen::Vector3d::Constant(1.0)};
       for (std::size_t ax = 0; ax < noise[i].axes.size(); ++ax)
-        sensors[i].axes[ax].sigma_dps = measured_sigma(noise[i].axes[ax], sigma);
+        spec.sigma_xyz_dps(static_cast<Eigen::Index>(ax)) = measured_sigma(noise[i].axes[ax], sigma);
+      sensors.push_back(std::move(spec));
     }
     return listed_sensors_problem(sensors);
   }

@@ -200,14 +200,14 @@ TEST_CASE("schema: the white-noise override keeps the array's correlations", "[b
   REQUIRE_FALSE(over.array.diagonal_noise());
   CHECK(over.array.R()(0, 1) == Approx(0.9 * 0.01).epsilon(1e-14));
   CHECK(over.array.R() .isApprox(base.array.R() * (0.01 / 0.0016), 1e-14));
-  // The sensors never disagree with R.
-  for (const auto& s : over.array.sensors())
-    for (const auto& ax : s.axes) CHECK(ax.sigma_dps == Approx(0.1).epsilon(1e-15));
+  // Sensors hold geometry only: every sigma comes from R, the one noise model.
+  for (int r = 0; r < over.array.rows(); ++r) CHECK(over.array.sigma_row_dps()(r) == Approx(0.1).epsilon(1e-15));
   geometry::SensorArray a = base.array;
   Eigen::MatrixXd R = a.R();
   R(2, 2) = 0.01;
   a.set_noise_covariance(R);
-  CHECK(a.sensors()[0].axes[2].sigma_dps == Approx(0.1).epsilon(1e-15));
+  CHECK(a.axis_sigma_dps(0, 2) == Approx(0.1).epsilon(1e-15));
+  CHECK(a.axis_sigma_dps(1, 0) == Approx(0.04).epsilon(1e-15));
   // A common mode on top of a full covariance is refused, not silently combined.
   CHECK_THROWS_WITH(parse_text(corr + "noise: {common_mode_rho: 0.3}\n", SimulationSource::kStandalone),
                     Catch::Contains("already has a full noise covariance"));

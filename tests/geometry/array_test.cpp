@@ -15,14 +15,15 @@ using namespace gyroarray::geometry;
 
 namespace {
 double planar_pair_pi(double el1, double el2, double s1, double s2) {
-  const SensorArray a({planar_axis(el1, s1), planar_axis(el2, s2)}, Dimension::kPlanar);
+  const SensorArray a({planar_axis(el1), planar_axis(el2)}, (Eigen::VectorXd(2) << s1, s2).finished(),
+                      Dimension::kPlanar);
   return analyze(a).trace;
 }
 
 SensorArray single_axes(const std::vector<Eigen::Vector3d>& dirs, double sigma) {
   std::vector<Sensor> s;
-  for (const auto& d : dirs) s.push_back(single_axis_along(d, sigma));
-  return SensorArray(s);
+  for (const auto& d : dirs) s.push_back(single_axis_along(d));
+  return SensorArray(s, sigma);
 }
 
 }  // namespace
@@ -54,7 +55,7 @@ TEST_CASE("covariance: two planar sensors 90 deg apart reach PI = s1^2 + s2^2 = 
   CHECK(best_sep == 90);
   CHECK(best == Approx(8.0).epsilon(1e-14));
   CHECK(planar_pair_pi(30, 120, 2, 2) == Approx(8.0).epsilon(1e-14));
-  const SensorArray a({planar_axis(30, 2), planar_axis(120, 2)}, Dimension::kPlanar);
+  const SensorArray a({planar_axis(30), planar_axis(120)}, 2.0, Dimension::kPlanar);
   const Analysis an = analyze(a);
   REQUIRE(an.bound);
   CHECK(*an.bound == Approx(8.0).epsilon(1e-14));
@@ -66,7 +67,7 @@ TEST_CASE("covariance: the thesis's bad pair EL = (80, 45) is worse than either 
   const double pi = planar_pair_pi(80, 45, 2, 2);
   // A single planar sensor cannot observe both axes; compare per-axis variance with a
   // single sensor's variance sigma^2 = 4: the pair's per-axis variance is larger.
-  const SensorArray a({planar_axis(80, 2), planar_axis(45, 2)}, Dimension::kPlanar);
+  const SensorArray a({planar_axis(80), planar_axis(45)}, 2.0, Dimension::kPlanar);
   const Analysis an = analyze(a);
   CHECK(pi == Approx(8.0 / std::pow(std::sin(deg_to_rad(35.0)), 2)).epsilon(1e-12));
   CHECK(an.sigma_axis_dps(0) > 2.0);
@@ -82,8 +83,8 @@ TEST_CASE("covariance: isotropic triads on any k icosahedron faces give trace 3 
     core::for_each_k_subset(20, k, [&](const std::vector<int>& faces) {
       for (int pos = 0; pos < 3; ++pos) {
         std::vector<Sensor> s;
-        for (int f : faces) s.push_back(triad_on_face(ico, f, pos, Eigen::Vector3d::Constant(sigma)));
-        const Analysis an = analyze(SensorArray(s));
+        for (int f : faces) s.push_back(triad_on_face(ico, f, pos));
+        const Analysis an = analyze(SensorArray(s, sigma));
         CHECK(an.trace == Approx(3 * sigma * sigma / k).epsilon(1e-12));
         CHECK(an.mean_sigma_dps == Approx(sigma / std::sqrt(k)).epsilon(1e-12));
         CHECK(*an.efficiency == Approx(1.0).epsilon(1e-12));
@@ -149,7 +150,7 @@ TEST_CASE("covariance: arrays that are not tight frames stay above the bound",
 
 TEST_CASE("covariance: unobservable arrays name the missing direction",
           "[geometry][errors]") {
-  const SensorArray a({single_axis_az_el(0, 0, 1), single_axis_az_el(90, 0, 1)});
+  const SensorArray a({single_axis_az_el(0, 0), single_axis_az_el(90, 0)}, 1.0);
   try {
     analyze(a);
     FAIL("expected UnobservableError");
@@ -158,15 +159,14 @@ TEST_CASE("covariance: unobservable arrays name the missing direction",
     CHECK_THAT(e.what(), Catch::Contains("[0, 0, 1]"));
   }
   // Two co-linear axes in the plane.
-  const SensorArray p({planar_axis(30, 1), planar_axis(210, 1)}, Dimension::kPlanar);
+  const SensorArray p({planar_axis(30), planar_axis(210)}, 1.0, Dimension::kPlanar);
   CHECK_THROWS_AS(analyze(p), UnobservableError);
-  CHECK_THROWS_AS(SensorArray({single_axis_az_el(0, 10, 1)}, Dimension::kPlanar), InvalidInput);
+  CHECK_THROWS_AS(SensorArray({single_axis_az_el(0, 10)}, 1.0, Dimension::kPlanar), InvalidInput);
 }
 
 TEST_CASE("covariance: near-singular arrays carry their condition number",
           "[geometry][errors]") {
-  const SensorArray a({single_axis_az_el(0, 0, 1), single_axis_az_el(90, 0, 1),
-                       single_axis_az_el(0, 0.01, 1)});
+  const SensorArray a({single_axis_az_el(0, 0), single_axis_az_el(90, 0), single_axis_az_el(0, 0.01)}, 1.0);
   const Analysis an = analyze(a);
   CHECK(an.near_singular);
   CHECK(an.condition_number > 1e6);
@@ -181,13 +181,12 @@ TEST_CASE("covariance: near-singular arrays carry their condition number",
 TEST_CASE("covariance: unequal and correlated R give the weighted answer",
           "[geometry][covariance]") {
   std::vector<Sensor> s;
-  s.push_back(single_axis_az_el(0, 0, 0.5));
-  s.push_back(single_axis_az_el(100, 10, 2.0));
-  s.push_back(single_axis_az_el(200, 40, 1.0));
-  s.push_back(single_axis_az_el(300, -50, 3.0));
-  s.push_back(triad_from_rotation_vector(Eigen::Vector3d(0.2, 0.4, -0.1),
-                                         Eigen::Vector3d(0.3, 0.6, 0.9)));
-  SensorArray a(s);
+  s.push_back(single_axis_az_el(0, 0));
+  s.push_back(single_axis_az_el(100, 10));
+  s.push_back(single_axis_az_el(200, 40));
+  s.push_back(single_axis_az_el(300, -50));
+  s.push_back(triad_from_rotation_vector(Eigen::Vector3d(0.2, 0.4, -0.1)));
+  SensorArray a(s, (Eigen::VectorXd(7) << 0.5, 2.0, 1.0, 3.0, 0.3, 0.6, 0.9).finished());
   a.set_correlation(0, 1, 0.4);
   a.set_correlation(4, 5, -0.3);
   a.set_correlation(2, 6, 0.6);
@@ -210,18 +209,12 @@ TEST_CASE("covariance: unequal and correlated R give the weighted answer",
   const Eigen::MatrixXd P_pinv = pinv * R * pinv.transpose();
   CHECK(P_pinv.trace() > an.trace * (1 + 1e-3));
   // With equal independent noise the fusion matrix is pinv(H).
-  std::vector<Sensor> eq;
-  for (auto& x : s) {
-    for (auto& ax : x.axes) ax.sigma_dps = 0.8;
-    eq.push_back(x);
-  }
-  const Analysis ae = analyze(SensorArray(eq));
+  const Analysis ae = analyze(SensorArray(s, 0.8));
   CHECK((ae.fusion - pinv).norm() < 1e-12);
 }
 
 TEST_CASE("covariance: full R is validated", "[geometry][errors]") {
-  SensorArray a({single_axis_az_el(0, 0, 1), single_axis_az_el(90, 0, 1),
-                 single_axis_az_el(0, 90, 1)});
+  SensorArray a({single_axis_az_el(0, 0), single_axis_az_el(90, 0), single_axis_az_el(0, 90)}, 1.0);
   CHECK_THROWS_WITH(a.set_noise_covariance(Eigen::MatrixXd::Identity(2, 2)),
                     Catch::Contains("expected 3 x 3"));
   Eigen::MatrixXd bad = Eigen::MatrixXd::Identity(3, 3);
@@ -286,13 +279,15 @@ TEST_CASE("observability: one test, lambda_min > 1e-12 lambda_max, decided on th
 TEST_CASE("covariance: six co-axial gyros (axial array) reach sigma^2 / sum 1/sigma_i^2 about x",
           "[geometry][covariance]") {
   std::vector<Sensor> s;
+  std::vector<double> sig;
   double info = 0.0;
   for (int i = 0; i < 6; ++i) {
     const double sigma = 0.5 + 0.1 * i;
-    s.push_back(single_axis_along(Eigen::Vector3d(i % 2 ? -1.0 : 1.0, 0, 0), sigma));
+    s.push_back(single_axis_along(Eigen::Vector3d(i % 2 ? -1.0 : 1.0, 0, 0)));
+    sig.push_back(sigma);
     info += 1.0 / (sigma * sigma);
   }
-  const SensorArray a(s, Dimension::kAxial);
+  const SensorArray a(s, Eigen::Map<const Eigen::VectorXd>(sig.data(), 6), Dimension::kAxial);
   REQUIRE(a.dimension() == 1);
   REQUIRE(a.H().cols() == 1);
   CHECK(a.H()(1, 0) == -1.0);
@@ -300,11 +295,35 @@ TEST_CASE("covariance: six co-axial gyros (axial array) reach sigma^2 / sum 1/si
   CHECK(an.trace == Approx(1.0 / info).epsilon(1e-12));
   CHECK(an.efficiency.value() == Approx(1.0).epsilon(1e-12));
   // A gyro off the x axis is refused, with the axis named.
-  s.push_back(single_axis_az_el(0, 10, 1));
+  s.push_back(single_axis_az_el(0, 10));
   try {
-    SensorArray bad(s, Dimension::kAxial);
+    SensorArray bad(s, 1.0, Dimension::kAxial);
     FAIL("expected InvalidInput");
   } catch (const InvalidInput& e) {
     CHECK_THAT(e.what(), Catch::Contains("sensor 7 axis 1 is not along the body x axis"));
   }
+}
+
+TEST_CASE("noise model: the array owns it; a bad sigma is refused naming the sensor and axis",
+          "[geometry][noise]") {
+  const std::vector<Sensor> s = {single_axis_az_el(0, 0, "a"), triad_from_rotation_vector({0.1, 0.2, 0.3}, "b")};
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    Eigen::VectorXd sigma = Eigen::VectorXd::Constant(4, 0.04);
+    sigma(2) = bad;
+    CHECK_THROWS_WITH(SensorArray(s, sigma), Catch::Contains("sensor 'b' axis 2: white-noise sigma"));
+  }
+  CHECK_THROWS_WITH(SensorArray(s, Eigen::VectorXd::Constant(3, 0.04)),
+                    Catch::Contains("one white-noise sigma per row (4), got 3"));
+  SensorArray a(s, (Eigen::VectorXd(4) << 0.01, 0.02, 0.03, 0.04).finished());
+  CHECK(a.axis_sigma_dps(1, 2) == Approx(0.04).epsilon(1e-15));
+  CHECK(a.first_row(1) == 1);
+  CHECK_THROWS_AS(a.axis_sigma_dps(0, 1), InvalidInput);
+  // The specs round trip (independent axes), and are refused once R has correlations.
+  const std::vector<SensorSpec> specs = sensor_specs(a);
+  REQUIRE(specs.size() == 2);
+  CHECK(specs[1].sigma_xyz_dps(0) == Approx(0.02).epsilon(1e-15));
+  CHECK((SensorArray(specs).R() - a.R()).cwiseAbs().maxCoeff() < 1e-18);
+  a.set_correlation(0, 3, 0.5);
+  CHECK(a.axis_sigma_dps(1, 2) == Approx(0.04).epsilon(1e-15));  // variances kept
+  CHECK_THROWS_WITH(sensor_specs(a), Catch::Contains("correlations"));
 }

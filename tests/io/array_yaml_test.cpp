@@ -33,10 +33,9 @@ correlations:
 }
 
 TEST_CASE("array yaml: array_to_yaml reads back to the same H and R", "[studies][array_yaml]") {
-  std::vector<geometry::Sensor> s;
-  s.push_back(geometry::single_axis_az_el(12.3, 45.6, 0.07));
-  s.push_back(geometry::triad_from_rotation_vector(Eigen::Vector3d(0.1, -0.2, 0.3),
-                                                   Eigen::Vector3d(0.01, 0.02, 0.03)));
+  std::vector<geometry::SensorSpec> s;
+  s.push_back({geometry::single_axis_az_el(12.3, 45.6), Eigen::Vector3d::Constant(0.07)});
+  s.push_back({geometry::triad_from_rotation_vector(Eigen::Vector3d(0.1, -0.2, 0.3)), Eigen::Vector3d(0.01, 0.02, 0.03)});
   geometry::SensorArray a(s);
   a.set_correlation(0, 2, -0.25);
   const geometry::SensorArray b = parse_array(YNode::load_string(array_to_yaml(a), "rt"));

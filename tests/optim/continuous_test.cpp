@@ -35,9 +35,9 @@ GeometryProblem mixed_problem(ObjectiveKind kind, geometry::Dimension dim) {
     t.kind = FreeKind::kTriad;
     t.sigma_xyz_dps = Eigen::Vector3d(0.03, 0.04, 0.06) * 20;
     p.free.push_back(t);
-    p.fixed.push_back(geometry::single_axis_az_el(10, 20, 0.9));
+    p.fixed.push_back({geometry::single_axis_az_el(10, 20), Eigen::Vector3d::Constant(0.9)});
   } else {
-    p.fixed.push_back(geometry::planar_axis(20, 0.9));
+    p.fixed.push_back({geometry::planar_axis(20), Eigen::Vector3d::Constant(0.9)});
   }
   return p;
 }
@@ -124,9 +124,9 @@ TEST_CASE("continuous: N = 6 reproduces the dodecahedron's trace 1.5 sigma^2 (SL
     if (d.faces()[static_cast<std::size_t>(f)].normal.z() > 1e-9 ||
         (std::abs(d.faces()[static_cast<std::size_t>(f)].normal.z()) < 1e-9 &&
          d.faces()[static_cast<std::size_t>(f)].normal.y() > 0))
-      normals.push_back(geometry::single_axis_along(d.faces()[static_cast<std::size_t>(f)].normal, sigma));
+      normals.push_back(geometry::single_axis_along(d.faces()[static_cast<std::size_t>(f)].normal));
   REQUIRE(normals.size() == 6);
-  CHECK(geometry::analyze(geometry::SensorArray(normals)).trace == Approx(1.5).epsilon(1e-12));
+  CHECK(geometry::analyze(geometry::SensorArray(normals, sigma)).trace == Approx(1.5).epsilon(1e-12));
   for (Algorithm a : {Algorithm::kSlsqp, Algorithm::kMlsl}) {
     OptimizeOptions o;
     o.algorithm = a;
@@ -198,7 +198,7 @@ TEST_CASE("continuous: elevation band, minimum angle and fixed sensors are respe
   p.min_elevation_deg = 10.0;
   p.max_elevation_deg = 60.0;
   p.min_axis_angle_deg = 40.0;
-  p.fixed.push_back(geometry::single_axis_az_el(0, 90, 0.04, "fixed up"));
+  p.fixed.push_back({geometry::single_axis_az_el(0, 90, "fixed up"), Eigen::Vector3d::Constant(0.04)});
   for (Algorithm a : {Algorithm::kSlsqp, Algorithm::kMma, Algorithm::kIsres}) {
     OptimizeOptions o;
     o.algorithm = a;

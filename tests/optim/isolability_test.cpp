@@ -35,15 +35,18 @@ Objective figure(ObjectiveKind kind) {
 /// Single-axis sensors along the rows of `dirs` (normalised), 1-sigma sigma.
 geometry::SensorArray single_axes(const std::vector<Eigen::Vector3d>& dirs, double sigma) {
   std::vector<geometry::Sensor> s;
-  for (const Eigen::Vector3d& d : dirs) s.push_back(geometry::single_axis_along(d.normalized(), sigma));
-  return geometry::SensorArray(s);
+  for (const Eigen::Vector3d& d : dirs) s.push_back(geometry::single_axis_along(d.normalized()));
+  return geometry::SensorArray(s, sigma);
 }
 
 std::vector<WeightedAxis> axes_of(const geometry::SensorArray& a) {
   std::vector<WeightedAxis> out;
   for (int i = 0; i < a.sensor_count(); ++i)
-    for (const geometry::SensorAxis& ax : a.sensors()[static_cast<std::size_t>(i)].axes)
-      out.push_back({ax.direction_body, 1.0 / (ax.sigma_dps * ax.sigma_dps), i});
+    for (int k = 0; k < a.sensors()[static_cast<std::size_t>(i)].axis_count(); ++k) {
+      const double sigma = a.axis_sigma_dps(i, k);
+      out.push_back({a.sensors()[static_cast<std::size_t>(i)].axes[static_cast<std::size_t>(k)].direction_body,
+                     1.0 / (sigma * sigma), i});
+    }
   return out;
 }
 

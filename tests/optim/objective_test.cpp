@@ -37,11 +37,14 @@ std::vector<Objective> all_objectives() {
 
 geometry::SensorArray array_of(const std::vector<WeightedAxis>& axes, int dim) {
   std::vector<geometry::Sensor> sensors;
+  std::vector<double> sigma;
   for (const WeightedAxis& a : axes) {
     if (a.sensor >= static_cast<int>(sensors.size())) sensors.emplace_back();
-    sensors[static_cast<std::size_t>(a.sensor)].axes.push_back({a.direction, 1.0 / std::sqrt(a.weight)});
+    sensors[static_cast<std::size_t>(a.sensor)].axes.push_back({a.direction});
+    sigma.push_back(1.0 / std::sqrt(a.weight));
   }
-  return geometry::SensorArray(sensors, dim == 3 ? geometry::Dimension::kSpatial
+  return geometry::SensorArray(sensors, Eigen::Map<const Eigen::VectorXd>(sigma.data(), static_cast<Eigen::Index>(sigma.size())),
+                               dim == 3 ? geometry::Dimension::kSpatial
                                                  : geometry::Dimension::kPlanar);
 }
 
@@ -99,9 +102,9 @@ TEST_CASE("objective: fault-tolerant value equals the worst trace after removing
   const geometry::SensorArray array = array_of(axes, 3);
   double worst = 0.0;
   for (int lost = 0; lost < array.sensor_count(); ++lost) {
-    std::vector<geometry::Sensor> kept;
+    std::vector<geometry::SensorSpec> kept;
     for (int s = 0; s < array.sensor_count(); ++s)
-      if (s != lost) kept.push_back(array.sensors()[static_cast<std::size_t>(s)]);
+      if (s != lost) kept.push_back(geometry::sensor_specs(array)[static_cast<std::size_t>(s)]);
     worst = std::max(worst, geometry::analyze(geometry::SensorArray(kept)).trace);
   }
   Objective o;

@@ -441,7 +441,8 @@ SearchProblem mirrored_pairs(double eps) {
     s.group = group;
     s.face = group;
     s.label = "site " + std::to_string(p.sites.size() + 1);
-    s.sensor_model = geometry::single_axis_along(Q * axis, 1.0, s.label);
+    s.sensor_model = geometry::single_axis_along(Q * axis, s.label);
+    s.sigma_xyz_dps = Eigen::Vector3d::Constant(1.0);
     p.sites.push_back(s);
   }
   return p;

@@ -41,8 +41,7 @@ Simulated simulate_two_triads(double duration_s) {
   Simulated s;
   std::vector<geometry::Sensor> sensors;
   for (int i = 0; i < 2; ++i)
-    sensors.push_back(geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), s.sigma_dps[i],
-                                                    fmt::format("gyro {}", i + 1)));
+    sensors.push_back(geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), fmt::format("gyro {}", i + 1)));
   sim::SimOptions o;
   o.rate_hz = kRateHz;
   o.duration_s = duration_s;
@@ -58,7 +57,7 @@ Simulated simulate_two_triads(double duration_s) {
       e.bias_dps = s.bias_dps[static_cast<std::size_t>(i)](a);
       o.axis_errors.push_back(e);
     }
-  const sim::SimSummary summary = sim::simulate(geometry::SensorArray(sensors), o);
+  const sim::SimSummary summary = sim::simulate(geometry::SensorArray(sensors, geometry::axis_sigmas(sensors, s.sigma_dps)), o);
   s.series = summary.series.at(0);
   return s;
 }

@@ -34,9 +34,9 @@ constexpr double kRateHz = 50.0;
 
 std::vector<Recording> simulated_triads(const geometry::Platform& p, const std::vector<int>& faces, double walk,
                                         double duration_s) {
-  std::vector<geometry::Sensor> sensors;
+  std::vector<geometry::SensorSpec> sensors;
   for (std::size_t i = 0; i < faces.size(); ++i)
-    sensors.push_back(geometry::triad_on_face(p, faces[i], 0, Eigen::Vector3d::Constant(0.05 + 0.02 * static_cast<double>(i))));
+    sensors.push_back({geometry::triad_on_face(p, faces[i], 0), Eigen::Vector3d::Constant(0.05 + 0.02 * static_cast<double>(i))});
   sim::SimOptions o;
   o.rate_hz = kRateHz;
   o.duration_s = duration_s;

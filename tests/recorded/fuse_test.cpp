@@ -40,7 +40,7 @@ struct Bed {
   std::vector<int> faces;                    // 0-based
   std::vector<Eigen::Vector3d> sigma_dps = {
       {0.08, 0.08, 0.10}, {0.12, 0.11, 0.12}, {0.09, 0.10, 0.09}, {0.20, 0.18, 0.22}};
-  std::vector<geometry::Sensor> sensors;     // as simulated (body frame of face 1)
+  std::vector<geometry::Sensor> sensors;     // as simulated (body frame of face 1), geometry only
   std::vector<Recording> recordings;
   sim::SimSummary summary;
 };
@@ -51,8 +51,7 @@ Bed simulate_bed(double duration_s) {
   std::vector<geometry::Sensor> sensors;
   for (int i = 0; i < 4; ++i) {
     b.faces.push_back(table2[static_cast<std::size_t>(i)] - 1);
-    sensors.push_back(geometry::triad_on_face(b.platform, b.faces.back(), 0,
-                                              b.sigma_dps[static_cast<std::size_t>(i)], 0, 0,
+    sensors.push_back(geometry::triad_on_face(b.platform, b.faces.back(), 0, 0, 0,
                                               fmt::format("gyro {}", i + 1)));
   }
   sim::SimOptions o;
@@ -64,7 +63,7 @@ Bed simulate_bed(double duration_s) {
   o.quant_step_dps = kQ;
   o.record_trials = 1;
   o.errors.bias_dps = 0.4;
-  b.summary = sim::simulate(geometry::SensorArray(sensors), o);
+  b.summary = sim::simulate(geometry::SensorArray(sensors, geometry::axis_sigmas(sensors, b.sigma_dps)), o);
   b.sensors = sensors;
   const sim::TimeSeries& ts = b.summary.series.at(0);
   for (int i = 0; i < 4; ++i) {
@@ -155,10 +154,10 @@ TEST_CASE("fuse: recordings of different lengths are refused until synchronised"
 TEST_CASE("fuse: a calibration window is subtracted and predicted with the 1 + 1/Nc factor",
           "[recorded][fuse]") {
   const Bed bed = simulate_bed(100.0);
-  std::vector<geometry::Sensor> sensors;
+  std::vector<geometry::SensorSpec> sensors;
   for (int i = 0; i < 2; ++i)
-    sensors.push_back(geometry::triad_on_face(bed.platform, bed.faces[static_cast<std::size_t>(i)], 0,
-                                              bed.sigma_dps[static_cast<std::size_t>(i)]));
+    sensors.push_back({geometry::triad_on_face(bed.platform, bed.faces[static_cast<std::size_t>(i)], 0),
+                       bed.sigma_dps[static_cast<std::size_t>(i)]});
   FuseOptions fo;
   set_fusion_bias(fo, "calibration");
   fo.calibration_s = 10.0;
@@ -180,9 +179,12 @@ optim::SearchProblem listed_problem(const Bed& bed, const std::vector<Recording>
   CharacterizeOptions co;
   co.rate_hz = kRateHz;
   const auto chars = characterize(recordings, co);
-  std::vector<geometry::Sensor> sensors = bed.sensors;
-  for (std::size_t i = 0; i < sensors.size(); ++i)
-    for (std::size_t a = 0; a < 3; ++a) sensors[i].axes[a].sigma_dps = chars[i].axes[a].moments.std;
+  std::vector<geometry::SensorSpec> sensors;
+  for (std::size_t i = 0; i < bed.sensors.size(); ++i) {
+    sensors.push_back({bed.sensors[i], Eigen::Vector3d::Zero()});
+    for (std::size_t a = 0; a < 3; ++a)
+      sensors.back().sigma_xyz_dps(static_cast<Eigen::Index>(a)) = chars[i].axes[a].moments.std;
+  }
   return listed_sensors_problem(sensors);
 }
 
@@ -268,8 +270,10 @@ TEST_CASE("fuse: the record mean through sim equals the direct mean subtraction 
   for (std::size_t s = 0; s < res.by_size.size(); ++s) {
     const FusedSize& f = res.by_size[s];
     INFO("k = " << f.k);
-    std::vector<geometry::Sensor> chosen;
-    for (int r : f.recordings) chosen.push_back(problem.sites[static_cast<std::size_t>(r)].sensor_model);
+    std::vector<geometry::SensorSpec> chosen;
+    for (int r : f.recordings)
+      chosen.push_back({problem.sites[static_cast<std::size_t>(r)].sensor_model,
+                        problem.sites[static_cast<std::size_t>(r)].sigma_xyz_dps});
     const geometry::Analysis an = geometry::analyze(geometry::SensorArray(chosen));
     double worst = 0.0;
     for (int a = 0; a < 3; ++a) {
@@ -614,13 +618,11 @@ TEST_CASE("fuse_measured: measures the noise, builds the problem with it and fus
   }
   CHECK(mf.noise[3].axes[2].moments.std == chars[3].axes[2].moments.std);
 
-  // An explicit sensor list takes the measured sigmas in place of its own.
+  // An explicit sensor list (geometry only) takes the measured sigmas.
   FusionGeometry listed;
   listed.sensors = bed.sensors;
-  for (auto& s : listed.sensors)
-    for (auto& ax : s.axes) ax.sigma_dps = 1.0;
   const MeasuredFusion ml = fuse_measured(bed.recordings, listed, mo);
-  CHECK(ml.problem.sites[1].sensor_model.axes[2].sigma_dps == chars[1].axes[2].moments.std);
+  CHECK(ml.problem.sites[1].sigma_xyz_dps(2) == chars[1].axes[2].moments.std);
   listed.sensors.pop_back();
   CHECK_THROWS_WITH(fuse_measured(bed.recordings, listed, mo),
                     Catch::Contains("3 sensors for 4 files"));

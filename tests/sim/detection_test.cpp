@@ -31,19 +31,20 @@ geometry::SensorArray dodecahedral_six(double sigma) {
   const double p = 0.5 * (1.0 + std::sqrt(5.0));
   const Eigen::Vector3d v[6] = {{0, 1, p}, {0, -1, p}, {1, p, 0}, {-1, p, 0}, {p, 0, 1}, {-p, 0, 1}};
   std::vector<geometry::Sensor> s;
-  for (const auto& d : v) s.push_back(geometry::single_axis_along(d, sigma));
-  return geometry::SensorArray(s);
+  for (const auto& d : v) s.push_back(geometry::single_axis_along(d));
+  return geometry::SensorArray(s, sigma);
 }
 
 geometry::SensorArray cone_six(double sigma) {
   std::vector<geometry::Sensor> s;
-  for (int i = 0; i < 6; ++i) s.push_back(geometry::single_axis_az_el(60.0 * i, 90.0 - 54.7356103172, sigma));
-  return geometry::SensorArray(s);
+  for (int i = 0; i < 6; ++i) s.push_back(geometry::single_axis_az_el(60.0 * i, 90.0 - 54.7356103172));
+  return geometry::SensorArray(s, sigma);
 }
 
 geometry::SensorArray twin_triads(double sigma) {
-  return geometry::SensorArray({geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(sigma)),
-                                geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(sigma))});
+  return geometry::SensorArray({geometry::triad_from_rotation(Eigen::Matrix3d::Identity()),
+                                geometry::triad_from_rotation(Eigen::Matrix3d::Identity())},
+                               sigma);
 }
 
 SimOptions white(double duration_s, std::int64_t trials, fdi::DetectionTest test, double pfa, int window = 10,
@@ -247,10 +248,10 @@ TEST_CASE("detection: co-located triads detect a fault but every isolation is am
   std::vector<geometry::Sensor> tet;
   for (const Eigen::Vector3d& v : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1), Eigen::Vector3d(-1, 1, -1),
                                    Eigen::Vector3d(-1, -1, 1)})
-    tet.push_back(geometry::single_axis_along(v, 0.04));
+    tet.push_back(geometry::single_axis_along(v));
   SimOptions t = white(2.0, 30, fdi::DetectionTest::kPerSample, 1e-3);
   t.faults = {step(2, 0, 0.5, 1.0)};
-  const DetectionSummary dt = *MonteCarlo(geometry::SensorArray(tet), t).run_all().detection;
+  const DetectionSummary dt = *MonteCarlo(geometry::SensorArray(tet, 0.04), t).run_all().detection;
   CHECK(dt.parity_dof == 1);
   CHECK(dt.detected_trials.successes == 30u);
   CHECK(!dt.isolation_possible);
@@ -335,8 +336,9 @@ TEST_CASE("detection only observes: the fused and channel statistics are bit-ide
 
 TEST_CASE("detection: an array without redundancy and bad detector settings are rejected in words",
           "[sim][detection]") {
-  const geometry::SensorArray three({geometry::single_axis_along({1, 0, 0}, 0.04), geometry::single_axis_along({0, 1, 0}, 0.04),
-                                     geometry::single_axis_along({0, 0, 1}, 0.04)});
+  const geometry::SensorArray three({geometry::single_axis_along({1, 0, 0}), geometry::single_axis_along({0, 1, 0}),
+                                     geometry::single_axis_along({0, 0, 1})},
+                                    0.04);
   SimOptions o = white(1.0, 1, fdi::DetectionTest::kPerSample, 1e-3);
   CHECK_THROWS_WITH(MonteCarlo(three, o), Catch::Contains("no redundancy"));
   o.detection->detector.false_alarm_probability = 1.5;

@@ -34,11 +34,13 @@ constexpr double kZ = 4.6;  // t_39, two-sided 5e-5
 // 0.08 .. 0.13 deg/s.
 geometry::SensorArray cone6() {
   std::vector<geometry::Sensor> s;
+  Eigen::VectorXd sigma(6);
   for (int i = 0; i < 6; ++i) {
     const double az = 60.0 * i, el = 90.0 - 54.735610317245346;
-    s.push_back(geometry::single_axis_az_el(az, el, 0.08 + 0.01 * i));
+    s.push_back(geometry::single_axis_az_el(az, el));
+    sigma(i) = 0.08 + 0.01 * i;
   }
-  return geometry::SensorArray(s);
+  return geometry::SensorArray(s, sigma);
 }
 
 SimOptions base(double duration_s, std::int64_t trials) {
@@ -295,8 +297,8 @@ TEST_CASE("filter fusion: data sheet of a six-gyro axial array: predicted Allan 
           "the filter sit on the trial-averaged simulated ones",
           "[sim][kalman][datasheet]") {
   std::vector<geometry::Sensor> s;
-  for (int i = 0; i < 6; ++i) s.push_back(geometry::single_axis_along(Eigen::Vector3d::UnitX(), 0.5));
-  const geometry::SensorArray arr(s, geometry::Dimension::kAxial);
+  for (int i = 0; i < 6; ++i) s.push_back(geometry::single_axis_along(Eigen::Vector3d::UnitX()));
+  const geometry::SensorArray arr(s, 0.5, geometry::Dimension::kAxial);
   SimOptions o = base(60.0, 40);
   o.errors.bias_walk_dps_rt_s = 4e-3;
   o.errors.gm_sigma_dps = 0.03;

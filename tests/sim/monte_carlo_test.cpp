@@ -74,10 +74,10 @@ TEST_CASE("monte_carlo: WLS with unequal and common-mode correlated noise meets 
           "analytic covariance",
           "[sim][monte_carlo][fusion][correlation]") {
   std::vector<geometry::Sensor> sensors = {
-      geometry::single_axis_az_el(0, 0, 0.02), geometry::single_axis_az_el(90, 0, 0.05),
-      geometry::single_axis_az_el(0, 90, 0.03), geometry::single_axis_az_el(45, 35, 0.04),
-      geometry::single_axis_az_el(200, -20, 0.06)};
-  const geometry::SensorArray array(sensors);
+      geometry::single_axis_az_el(0, 0), geometry::single_axis_az_el(90, 0), geometry::single_axis_az_el(0, 90),
+      geometry::single_axis_az_el(45, 35), geometry::single_axis_az_el(200, -20)};
+  const Eigen::VectorXd sigma = (Eigen::VectorXd(5) << 0.02, 0.05, 0.03, 0.04, 0.06).finished();
+  const geometry::SensorArray array(sensors, sigma);
   SimOptions o = quiet(100.0, 4);  // 40 000 samples
   o.common_mode_rho = 0.4;
   const SimSummary s = simulate(array, o);
@@ -94,7 +94,7 @@ TEST_CASE("monte_carlo: WLS with unequal and common-mode correlated noise meets 
   for (int a = 0; a < 5; ++a)
     for (int b = 0; b < 5; ++b)
       R(a, b) = (a == b ? 1.0 : 0.4) * std::sqrt(array.R()(a, a) * array.R()(b, b));
-  geometry::SensorArray full(sensors);
+  geometry::SensorArray full(sensors, sigma);
   full.set_noise_covariance(R);
   const SimSummary f = simulate(full, quiet(100.0, 4));
   for (int i = 0; i < 3; ++i) {

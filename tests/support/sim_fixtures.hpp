@@ -18,8 +18,8 @@ namespace gyroarray::sim::test {
 inline geometry::SensorArray triads(int count, double sigma) {
   const geometry::Platform ico = geometry::icosahedron();
   std::vector<geometry::Sensor> s;
-  for (int f = 0; f < count; ++f) s.push_back(geometry::triad_on_face(ico, f, 0, Eigen::Vector3d::Constant(sigma)));
-  return geometry::SensorArray(s);
+  for (int f = 0; f < count; ++f) s.push_back(geometry::triad_on_face(ico, f, 0));
+  return geometry::SensorArray(s, sigma);
 }
 
 /// Default options of `trials` trials of `duration_s` seconds, without quantization.

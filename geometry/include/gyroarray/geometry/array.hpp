@@ -21,8 +21,18 @@ enum class Dimension { kSpatial = 3, kPlanar = 2, kAxial = 1 };
 class SensorArray {
  public:
   /// Row order of H and R: sensors in the given order, and within a sensor its axes
-  /// in order (x, y, z for a triad). Throws InvalidInput on an invalid sensor.
-  explicit SensorArray(std::vector<Sensor> sensors,
+  /// in order (x, y, z for a triad). The array owns the noise model: R starts as
+  /// diag(sigma_row_dps^2), one white-noise 1-sigma per row [deg/s] (see axis_sigmas for
+  /// per-axis sigmas of identical sensors); set_noise_covariance and set_correlation
+  /// replace it. Throws InvalidInput on an invalid sensor or a sigma that is not finite
+  /// and > 0, naming the row.
+  SensorArray(std::vector<Sensor> sensors, const Eigen::VectorXd& sigma_row_dps,
+              Dimension dimension = Dimension::kSpatial);
+  /// Every row with the same white-noise 1-sigma [deg/s].
+  SensorArray(std::vector<Sensor> sensors, double sigma_dps,
+              Dimension dimension = Dimension::kSpatial);
+  /// Sensors with the per-axis sigmas of each spec.
+  explicit SensorArray(const std::vector<SensorSpec>& specs,
                        Dimension dimension = Dimension::kSpatial);
 
   const std::vector<Sensor>& sensors() const { return sensors_; }
@@ -34,8 +44,14 @@ class SensorArray {
 
   /// Configuration matrix, rows x dimension; row r is the body-frame axis of row r.
   const Eigen::MatrixXd& H() const { return H_; }
-  /// Noise covariance, rows x rows [(deg/s)^2]. Default diag(sigma_i^2).
+  /// Noise covariance, rows x rows [(deg/s)^2]: the array's one noise model.
   const Eigen::MatrixXd& R() const { return R_; }
+  /// White-noise 1-sigma of every row, sqrt(diag R) [deg/s].
+  Eigen::VectorXd sigma_row_dps() const { return R_.diagonal().cwiseSqrt(); }
+  /// White-noise 1-sigma of axis `axis` of sensor `sensor` (0-based) [deg/s].
+  double axis_sigma_dps(int sensor, int axis) const;
+  /// First row of H belonging to sensor `sensor` (0-based).
+  int first_row(int sensor) const { return first_row_[static_cast<std::size_t>(sensor)]; }
   /// Replaces R by a full covariance (correlations between axes and sensors). Throws
   /// InvalidInput unless it is rows x rows, symmetric (1e-12 relative) and positive
   /// definite.
@@ -52,13 +68,17 @@ class SensorArray {
   SensorArray with_white_sigmas(const Eigen::VectorXd& sigma_dps) const;
 
  private:
-  /// Keeps each sensor axis's sigma_dps equal to sqrt(R_rr): R is the one truth.
-  void sync_sensor_sigmas();
   std::vector<Sensor> sensors_;
   std::vector<std::pair<int, int>> row_index_;
+  std::vector<int> first_row_;
   Eigen::MatrixXd H_;
   Eigen::MatrixXd R_;
 };
+
+/// Every sensor of `array` with the white-noise 1-sigma of its axes (sqrt of R's
+/// diagonal). Throws InvalidInput when R has correlations, which a list of sensors with
+/// independent axes cannot carry.
+std::vector<SensorSpec> sensor_specs(const SensorArray& array);
 
 /// The one observability test of gyroarray (analyze, the optim objectives and the
 /// exhaustive search): the information matrix J = H^T R^-1 H counts as singular, a body

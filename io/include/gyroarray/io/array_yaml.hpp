@@ -23,8 +23,9 @@ namespace gyroarray::io {
 
 /// Parses an array description (a map as above). Errors name file, line and key path.
 geometry::SensorArray parse_array(const YNode& node);
-/// Parses one sensor entry; `default_platform` is used by `type: face` entries.
-geometry::Sensor parse_sensor(const YNode& node, const std::string& default_platform);
+/// Parses one sensor entry (the sensor and its entry's sigma_dps per axis);
+/// `default_platform` is used by `type: face` entries.
+geometry::SensorSpec parse_sensor(const YNode& node, const std::string& default_platform);
 /// Writes an array in the same format (axes and rotation matrices to 17 digits), so that
 /// parse_array(array_to_yaml(a)) reproduces H and R.
 std::string array_to_yaml(const geometry::SensorArray& array);

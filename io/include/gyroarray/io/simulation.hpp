@@ -78,7 +78,7 @@ std::string to_string(FusionMethod method);
 enum class SimulationRole { kMonteCarlo, kFaultDetection };
 
 struct Simulation {
-  geometry::SensorArray array{{geometry::single_axis_az_el(0.0, 0.0, 1.0)}};
+  geometry::SensorArray array{{geometry::single_axis_az_el(0.0, 0.0)}, 1.0};
   sim::SimOptions options;
   bool allan = false;     ///< Allan deviation of the first trial's fused error
   FusionMethod fusion = FusionMethod::kWls;  ///< options.filter is set unless kWls

@@ -44,7 +44,7 @@ inline constexpr double kGaussMarkovSigmaPerB = 0.6642824702679601 / 0.617364283
 inline constexpr double kGaussMarkovPeakTauPerT = 1.8926704430299823;
 
 struct StudyArray {
-  geometry::SensorArray array{{geometry::single_axis_az_el(0.0, 0.0, 1.0)}};
+  geometry::SensorArray array{{geometry::single_axis_az_el(0.0, 0.0)}, 1.0};
   std::string label;  ///< "12 triads on icosahedron (test bed, Table 2)"
   /// One entry per row of `array` when a measured_noise file carries K or B for some
   /// axis (empty otherwise).

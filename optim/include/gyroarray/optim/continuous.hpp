@@ -41,7 +41,8 @@ struct FreeSensor {
 struct GeometryProblem {
   geometry::Dimension dimension = geometry::Dimension::kSpatial;
   std::vector<FreeSensor> free;            ///< optimised, in this order
-  std::vector<geometry::Sensor> fixed;     ///< held fixed (body-frame axes)
+  /// Held fixed (body-frame axes) with their per-axis white noise (independent axes).
+  std::vector<geometry::SensorSpec> fixed;
   Objective objective;
   /// Elevation band for free single-axis sensors of a spatial array [deg].
   double min_elevation_deg = -90.0;
@@ -116,7 +117,8 @@ struct OptimizeResult {
   /// [deg/s]) and, with a term, the precision objective alone (its units).
   std::optional<double> isolability_figure;
   std::optional<double> precision_value;
-  std::vector<geometry::Sensor> sensors;  ///< free sensors (optimised) then fixed ones
+  /// Free sensors (optimised) then fixed ones, each with its per-axis white noise.
+  std::vector<geometry::SensorSpec> sensors;
   geometry::Dimension dimension = geometry::Dimension::kSpatial;
   std::vector<Eigen::Vector2d> az_el_deg;            ///< per free single-axis sensor
   std::vector<Eigen::Vector3d> rotation_vectors_rad; ///< per free triad

@@ -172,7 +172,8 @@ double array_parity_figure(const Objective& objective, IsolabilityMetric metric,
 /// NaN when parity_dof < 1 (nothing to test).
 double mdf_noncentrality(const Objective& objective, int parity_dof);
 
-/// Information matrix 1/sigma^2 sum a a^T of one sensor with independent axes (3 x 3).
-Eigen::Matrix3d sensor_information(const geometry::Sensor& sensor);
+/// Information matrix sum a_i a_i^T / sigma_i^2 of one sensor with independent axes
+/// (3 x 3), sigma_i = sigma_xyz_dps(i) the white-noise 1-sigma of axis i [deg/s].
+Eigen::Matrix3d sensor_information(const geometry::Sensor& sensor, const Eigen::Vector3d& sigma_xyz_dps);
 
 }  // namespace gyroarray::optim

@@ -40,6 +40,9 @@ struct Site {
   int sensor = -1;   ///< 0-based physical sensor index when sensors are given, else -1
   std::string label; ///< e.g. "face 3 pos 2" or "gyro 5 (face 4 pos 1)" (1-based)
   geometry::Sensor sensor_model;  ///< the mounted sensor, axes in the body frame
+  /// White-noise 1-sigma of the sensor's x, y, z axis [deg/s] (a single-axis sensor uses
+  /// x): the site's noise, carried into the array's R by configuration_array.
+  Eigen::Vector3d sigma_xyz_dps = Eigen::Vector3d::Constant(1.0);
 };
 
 /// The candidate sites plus what is needed to prove symmetry.

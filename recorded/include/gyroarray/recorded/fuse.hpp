@@ -182,8 +182,8 @@ struct FuseResult {
 };
 
 /// A search problem over an explicit list of sensors (no platform): site i is sensor
-/// i, recording i. No symmetry is assumed.
-optim::SearchProblem listed_sensors_problem(const std::vector<geometry::Sensor>& sensors);
+/// i, recording i, with the spec's per-axis white noise. No symmetry is assumed.
+optim::SearchProblem listed_sensors_problem(const std::vector<geometry::SensorSpec>& sensors);
 
 /// The recordings minus the motion the reference explains, to measure the sensors' noise
 /// on a moving table: channel a of recording i minus s_a . w(t), with s_a the axis
@@ -196,7 +196,7 @@ std::vector<Recording> subtract_reference(const std::vector<Recording>& recordin
 
 /// Selection and fusion. `recordings` must be synchronised (same length) and each must
 /// have as many channels as its sensor has axes, in the sensor's axis order; site.sensor
-/// of every site of `problem` is the index of its recording. The sensors' sigma_dps in
+/// of every site of `problem` is the index of its recording. The sites' sigma_xyz_dps in
 /// `problem` are the noise used for the selection and the prediction (pass the measured
 /// ones). `reference` (optional, from read_rate_reference) is the true body rate: it is
 /// linearly interpolated onto the fused samples' times (the first recording's time
@@ -218,6 +218,7 @@ struct MountedTriads {
 /// Where each recorded sensor sits, in recording order: an explicit sensor list (its
 /// sigmas are replaced by the measured ones), or, when that is empty, mounted triads.
 struct FusionGeometry {
+  /// Listed sensors, geometry only: their noise is the one measured on the recordings.
   std::vector<geometry::Sensor> sensors;
   MountedTriads triads;
 };

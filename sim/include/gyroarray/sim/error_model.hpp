@@ -15,8 +15,8 @@ namespace gyroarray::sim {
 double sigma_from_arw(double arw_deg_rt_h, double rate_hz);
 double arw_from_sigma(double sigma_dps, double rate_hz);
 
-/// Slowly varying errors of one sensor axis, added to its white noise (whose sigma is
-/// the axis's sigma_dps in the geometry::SensorArray).
+/// Slowly varying errors of one sensor axis, added to its white noise (whose covariance
+/// is the geometry::SensorArray's R, the one noise model).
 struct AxisErrors {
   double bias_dps = 0.0;           ///< fixed turn-on bias [deg/s]
   double bias_sigma_dps = 0.0;     ///< spread of the turn-on bias, drawn per trial [deg/s]

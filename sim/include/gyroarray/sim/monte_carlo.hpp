@@ -43,7 +43,7 @@ struct SimOptions {
   std::uint64_t seed = 1;       ///< master seed of every random stream
   int threads = 0;              ///< OpenMP threads (0: OpenMP's default)
 
-  /// Error terms of every axis (white-noise sigma is the array's sigma_dps per axis).
+  /// Error terms of every axis (the white noise is the array's R).
   AxisErrors errors;
   /// Optional per-row errors (one per row of H) replacing `errors`.
   std::vector<AxisErrors> axis_errors;
