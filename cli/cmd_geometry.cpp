@@ -85,24 +85,17 @@ void run_geometry(const GeometryArgs& a) {
     print(a.json ? out.dump(2) + "\n" : text);
     return;
   }
-  std::vector<int> positions = {0};
   const auto pos_list = parse_number_list(a.positions, "--positions");
   if (pos_list.size() != 1 && pos_list.size() != faces.size())
     throw InvalidInput(fmt::format("--positions: give one position or one per face ({} faces)",
                                    faces.size()));
-  std::vector<Sensor> sensors;
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    const int pos = static_cast<int>(pos_list[pos_list.size() == 1 ? 0 : i]) - 1;
-    if (a.single_axis) {
-      Sensor s = single_axis_along(platform.face_frame(rf, rp).transpose() *
-                                       platform.faces()[faces[i]].normal,
-                                   names[i]);
-      sensors.push_back(s);
-    } else {
-      sensors.push_back(triad_on_face(platform, faces[i], pos, rf, rp,
-                                      names[i] + fmt::format(" pos {}", pos + 1)));
-    }
-  }
+  std::vector<int> positions;
+  for (double p : pos_list) positions.push_back(static_cast<int>(p) - 1);
+  std::vector<Sensor> sensors = geometry::sensors_on_faces(
+      platform, faces, positions, a.single_axis ? geometry::SensorKind::kSingleAxis : geometry::SensorKind::kTriad,
+      rf, rp);
+  for (std::size_t i = 0; i < sensors.size(); ++i)
+    sensors[i].name = a.single_axis ? names[i] : names[i] + fmt::format(" pos {}", positions[positions.size() == 1 ? 0 : i] + 1);
   const SensorArray array(sensors, geometry::axis_sigmas(sensors, sig));
   const Analysis an = analyze(array);
   out["array"] = io::to_json(array);
