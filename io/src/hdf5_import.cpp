@@ -210,12 +210,14 @@ Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matl
           : reversed ? "Leave out --transpose if the dataset is stored (samples, channels)."
                      : "If it is stored (channels, samples), give --transpose."));
     if (metadata_only) return Table{};
-    std::vector<double> buf(d0 * d1);
+    std::vector<double> buf = reserved_doubles(d0 * d1);
+    buf.resize(d0 * d1);
     if (!buf.empty()) ds.read(buf.data(), H5::PredType::NATIVE_DOUBLE);
     Table t;
     t.rows = rows;
     t.cols = cols;
     if (rank == 2 && reversed) {
+      t.v = reserved_doubles(buf.size());
       t.v.resize(buf.size());
       for (std::size_t c = 0; c < d0; ++c)
         for (std::size_t r = 0; r < d1; ++r) t.v[r * t.cols + c] = buf[c * d1 + r];
@@ -312,8 +314,11 @@ Imported import_from_table(Table t, const std::string& path, const ImportOptions
   Recording& r = result.recording;
   // Fast path: every value finite, so every row is a sample: a strided copy per column,
   // or, for one column, the table itself (scaled in place).
-  bool all_finite = true;
-  for (std::size_t k = 0; k < t.v.size(); ++k) all_finite &= std::isfinite(t.v[k]);
+  bool all_finite = t.all_finite;
+  if (!all_finite) {
+    all_finite = true;
+    for (std::size_t k = 0; k < t.v.size(); ++k) all_finite &= std::isfinite(t.v[k]);
+  }
   if (all_finite) {
     auto column = [&](int c, double scale) {
       if (t.cols == 1 && c == 0) {
@@ -322,8 +327,7 @@ Imported import_from_table(Table t, const std::string& path, const ImportOptions
           for (double& v : out) v *= scale;
         return out;
       }
-      std::vector<double> out;
-      out.reserve(t.rows);
+      std::vector<double> out = reserved_doubles(t.rows);
       const double* p = t.v.data() + c;
       for (std::size_t row = 0; row < t.rows; ++row) out.push_back(p[row * t.cols] * scale);
       return out;

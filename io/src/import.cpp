@@ -199,6 +199,27 @@ std::uint64_t memory_ceiling_bytes() {
   return static_cast<std::uint64_t>(pages) / 2 * static_cast<std::uint64_t>(page);
 }
 
+void advise_huge_pages(const void* p, std::size_t bytes) {
+#if defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t first = (begin + kHuge - 1) / kHuge * kHuge;
+  const std::uintptr_t last = (begin + bytes) / kHuge * kHuge;
+  // Advice only: where the kernel has no huge pages to give, the pages stay small.
+  if (last > first) (void)::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+std::vector<double> reserved_doubles(std::size_t n) {
+  std::vector<double> v;
+  v.reserve(n);
+  advise_huge_pages(v.data(), n * sizeof(double));
+  return v;
+}
+
 }  // namespace detail
 
 namespace {

@@ -7,6 +7,8 @@
 // the data must fill the rest of the file exactly. Anything else is refused with a message naming what was found.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -170,21 +172,39 @@ NpyHeader read_header(std::string_view bytes, const std::string& path) {
   return h;
 }
 
+/// The n values of type T at p as doubles, appended to `out` (reserved for them) block
+/// by block; `finite` is cleared when one of them is not finite (the check looks at
+/// each block while it is still in cache).
 template <class T>
-void widen(const char* p, std::size_t n, std::vector<double>& out) {
-  out.reserve(n);
+void widen(const char* p, std::size_t n, std::vector<double>& out, bool& finite) {
+  constexpr std::size_t kBlock = 2048;
+  bool ok = true;
   if constexpr (std::is_same_v<T, double>) {  // little-endian host (checked above)
-    const double* d = reinterpret_cast<const double*>(p);
     if (reinterpret_cast<std::uintptr_t>(p) % alignof(double) == 0) {
-      out.insert(out.end(), d, d + n);
+      const double* d = reinterpret_cast<const double*>(p);
+      for (std::size_t b = 0; b < n; b += kBlock) {
+        const std::size_t e = std::min(n, b + kBlock);
+        out.insert(out.end(), d + b, d + e);
+        const double* o = out.data() + b;
+        for (std::size_t i = 0; i < e - b; ++i) ok &= std::isfinite(o[i]);
+      }
+      finite = ok;
       return;
     }
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    T v;
-    std::memcpy(&v, p + i * sizeof(T), sizeof(T));
-    out.push_back(static_cast<double>(v));
+  double block[kBlock];
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    for (std::size_t i = b; i < e; ++i) {
+      T v;
+      std::memcpy(&v, p + i * sizeof(T), sizeof(T));
+      block[i - b] = static_cast<double>(v);
+    }
+    if constexpr (std::is_floating_point_v<T>)
+      for (std::size_t i = 0; i < e - b; ++i) ok &= std::isfinite(block[i]);
+    out.insert(out.end(), block, block + (e - b));
   }
+  finite = ok;
 }
 
 }  // namespace
@@ -232,13 +252,18 @@ Table read_npy_table(const std::string& path, const ImportOptions& o) {
                                    path, d0, d1, t.cols, t.rows,
                                    o.transpose ? "Leave out --transpose if it is stored (samples, channels)."
                                                : "If it is stored (channels, samples), give --transpose."));
-  std::vector<double> buf;
+  // One copy from the mapping into untouched (huge) pages: the samples' own vector
+  // for a 1-D or (samples, channels) array, else a buffer that is transposed.
+  std::vector<double> buf = reserved_doubles(n);
   const char* p = bytes.data() + h.data_offset;
-  if (h.descr == "<f8") widen<double>(p, n, buf);
-  else if (h.descr == "<f4") widen<float>(p, n, buf);
-  else if (h.descr == "<i4") widen<std::int32_t>(p, n, buf);
-  else widen<std::int16_t>(p, n, buf);
+  bool finite = false;
+  if (h.descr == "<f8") widen<double>(p, n, buf, finite);
+  else if (h.descr == "<f4") widen<float>(p, n, buf, finite);
+  else if (h.descr == "<i4") widen<std::int32_t>(p, n, buf, finite);
+  else widen<std::int16_t>(p, n, buf, finite);
+  t.all_finite = finite;
   if (two_d && o.transpose) {
+    t.v = reserved_doubles(n);
     t.v.resize(n);
     for (std::size_t c = 0; c < d0; ++c)
       for (std::size_t r = 0; r < d1; ++r) t.v[r * t.cols + c] = buf[c * d1 + r];

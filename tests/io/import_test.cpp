@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -555,6 +556,83 @@ TEST_CASE("import: numpy .npy arrays (f8, f4, i4, i2; 1-D and 2-D; v1 and v2 hea
   const Imported t = import_file(i4, o);
   REQUIRE(t.recording.channels.size() == 2);
   CHECK(t.recording.channels[1].rate_dps == std::vector<double>{6, 7, 8, 9, 10});
+}
+
+TEST_CASE("import: a long .npy array reads as the text of the same numbers does, to the last bit, in "
+          "every dtype, scaled or not, NaN rows found in any block",
+          "[io][import][npy]") {
+  // 5003 values: more than two of the reader's copy blocks, and a partial one at the end.
+  TempDir dir("npylong");
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  const std::size_t n = 5003;
+  std::vector<double> f8(n);
+  std::vector<float> f4(n);
+  std::vector<std::int32_t> i4(n);
+  std::vector<std::int16_t> i2(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    f8[k] = noise(rng);
+    f4[k] = static_cast<float>(noise(rng));
+    i4[k] = static_cast<std::int32_t>(std::lround(1000.0 * noise(rng)));
+    i2[k] = static_cast<std::int16_t>(std::lround(100.0 * noise(rng)));
+  }
+  auto as_text = [](const auto& v) {
+    std::string t;
+    for (const auto& x : v) t += fmt::format("{:.17g}\n", static_cast<double>(x));
+    return t;
+  };
+  for (const RateUnit unit : {RateUnit::kDegPerS, RateUnit::kRadPerS, RateUnit::kCounts}) {
+    ImportOptions o;
+    o.rate_unit = unit;
+    if (unit == RateUnit::kCounts) o.sensitivity_lsb_per_dps = 131.0;
+    INFO(to_string(unit));
+    CHECK(import_file(dir.write("f8.npy", npy_bytes("<f8", fmt::format("({},)", n), raw(f8))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(f8), "f8.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("f4.npy", npy_bytes("<f4", fmt::format("({},)", n), raw(f4))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(f4), "f4.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("i4.npy", npy_bytes("<i4", fmt::format("({},)", n), raw(i4))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(i4), "i4.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("i2.npy", npy_bytes("<i2", fmt::format("({},)", n), raw(i2))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(i2), "i2.txt", o).recording.channels.at(0).rate_dps);
+  }
+  // A NaN in the third block, an Inf in the last: those rows are findings, the rest samples.
+  std::vector<double> bad = f8;
+  bad[4500] = std::nan("");
+  bad[5001] = std::numeric_limits<double>::infinity();
+  std::vector<float> bad4 = f4;
+  bad4[4100] = std::numeric_limits<float>::quiet_NaN();
+  const ImportOptions o;
+  const Imported b8 = import_file(dir.write("bad8.npy", npy_bytes("<f8", fmt::format("({},)", n), raw(bad))), o);
+  const Imported b4 = import_file(dir.write("bad4.npy", npy_bytes("<f4", fmt::format("({},)", n), raw(bad4))), o);
+  for (const auto& [im, rows] : {std::pair{&b8, std::vector<std::int64_t>{4501, 5002}}, std::pair{&b4, std::vector<std::int64_t>{4101}}}) {
+    std::vector<std::int64_t> found;
+    for (const Finding& f : im->findings) {
+      CHECK(f.kind == FindingKind::kMalformedLine);
+      found.push_back(f.first_line);
+    }
+    CHECK(found == rows);
+    CHECK(im->recording.size() == n - rows.size());
+  }
+  // Two columns, with and without --transpose, as the text of the same table.
+  std::vector<double> two(2 * n), two_t(2 * n);
+  std::string text2;
+  for (std::size_t k = 0; k < n; ++k) {
+    two[2 * k] = f8[k];
+    two[2 * k + 1] = -f8[n - 1 - k];
+    two_t[k] = two[2 * k];
+    two_t[n + k] = two[2 * k + 1];
+    text2 += fmt::format("{:.17g},{:.17g}\n", two[2 * k], two[2 * k + 1]);
+  }
+  ImportOptions r;
+  r.rate_unit = RateUnit::kRadPerS;
+  const Imported from_text = import_text(text2, "two.csv", r);
+  const Imported rows = import_file(dir.write("two.npy", npy_bytes("<f8", fmt::format("({}, 2)", n), raw(two))), r);
+  r.transpose = true;
+  const Imported cols = import_file(dir.write("two_t.npy", npy_bytes("<f8", fmt::format("(2, {})", n), raw(two_t))), r);
+  for (std::size_t c = 0; c < 2; ++c) {
+    CHECK(rows.recording.channels.at(c).rate_dps == from_text.recording.channels.at(c).rate_dps);
+    CHECK(cols.recording.channels.at(c).rate_dps == from_text.recording.channels.at(c).rate_dps);
+  }
 }
 
 TEST_CASE("import: .npy files numpy would not write, or that do not hold what they say, are refused",

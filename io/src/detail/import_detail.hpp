@@ -57,6 +57,15 @@ class MappedFile {
 /// Physical memory / 2 [bytes]: the most an import may allocate.
 std::uint64_t memory_ceiling_bytes();
 
+/// Advises the whole 2 MB pages inside [p, p + bytes) to be transparent huge pages
+/// before they are first touched (one fault per 2 MB instead of 512); no-op elsewhere.
+void advise_huge_pages(const void* p, std::size_t bytes);
+
+/// An empty vector with room for n doubles whose storage is advised huge pages (for the
+/// large sample arrays): fill it with insert/push_back, which write each page once
+/// (resize would zero-fill it first).
+std::vector<double> reserved_doubles(std::size_t n);
+
 /// A number field: blanks and matching quotes around it are ignored, a leading '+' is
 /// allowed; the whole rest must be a decimal or scientific number, inf or infinity
 /// (parsed correctly rounded, as strtod in the C locale). NaN and anything else: false.
@@ -66,6 +75,9 @@ bool parse_double(std::string_view field, double& value);
 struct Table {
   std::size_t rows = 0, cols = 0;
   std::vector<double> v;
+  /// The reader has checked that every value is finite (import_from_table then skips
+  /// its own look at every value).
+  bool all_finite = false;
   double at(std::size_t r, std::size_t c) const { return v[r * cols + c]; }
 };
 
