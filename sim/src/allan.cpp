@@ -221,11 +221,17 @@ double allan_edf_white(AllanEstimator est, std::int64_t m, std::int64_t terms) {
 }
 
 namespace {
-// x_k = tau0 sum_{i<k} (y_i - mean), k = 0..n, into out[0..n], Neumaier-compensated.
-void integrate_into(const double* y, std::size_t n, double rate_hz, double* x) {
-  long double mean_ld = 0.0L;
-  for (std::size_t i = 0; i < n; ++i) mean_ld += y[i];
-  const double mean = static_cast<double>(mean_ld / static_cast<long double>(n));
+// The long-double sum of y_0..y_{n-1}, in index order.
+long double sum_of(const double* y, std::size_t n) {
+  long double sum = 0.0L;
+  for (std::size_t i = 0; i < n; ++i) sum += y[i];
+  return sum;
+}
+
+// x_k = tau0 sum_{i<k} (y_i - mean), k = 0..n, into out[0..n], Neumaier-compensated;
+// `sum` is sum_of(y, n).
+void integrate_into(const double* y, std::size_t n, double rate_hz, long double sum, double* x) {
+  const double mean = static_cast<double>(sum / static_cast<long double>(n));
   const double tau0 = 1.0 / rate_hz;
   double s = 0.0, comp = 0.0;
   x[0] = 0.0;
@@ -246,7 +252,11 @@ void integrate_into(const double* y, std::size_t n, double rate_hz, double* x) {
 struct FreeDeleter {
   void operator()(double* p) const { std::free(p); }
 };
-std::unique_ptr<double[], FreeDeleter> angle_buffer(std::size_t count) {
+struct AngleBuffer {
+  std::unique_ptr<double[], FreeDeleter> p;
+  std::size_t bytes = 0;
+};
+AngleBuffer angle_buffer(std::size_t count) {
   constexpr std::size_t kAlign = std::size_t{2} << 20;
   const std::size_t bytes = (count * sizeof(double) + kAlign - 1) / kAlign * kAlign;
   void* p = std::aligned_alloc(kAlign, bytes);
@@ -254,15 +264,16 @@ std::unique_ptr<double[], FreeDeleter> angle_buffer(std::size_t count) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   madvise(p, bytes, MADV_HUGEPAGE);
 #endif
-  return std::unique_ptr<double[], FreeDeleter>(static_cast<double*>(p));
+  return {std::unique_ptr<double[], FreeDeleter>(static_cast<double*>(p)), bytes};
 }
+
 }  // namespace
 
 std::vector<double> integrated_angle(const double* y, std::size_t n, double rate_hz) {
   if (!(rate_hz > 0.0)) throw InvalidInput("integrated angle: rate_hz must be > 0");
   if (n == 0) return {0.0};
   std::vector<double> x(n + 1);
-  integrate_into(y, n, rate_hz, x.data());
+  integrate_into(y, n, rate_hz, sum_of(y, n), x.data());
   return x;
 }
 
@@ -272,12 +283,16 @@ AllanResult allan_deviation(const double* y, std::size_t n, double rate_hz,
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
     throw InvalidInput("allan: rate_hz must be > 0 Hz");
   if (n < 3) throw InvalidInput("allan: needs at least 3 samples, got " + std::to_string(n));
-  for (std::size_t i = 0; i < n; ++i)
-    if (!std::isfinite(y[i]))
-      throw InvalidInput("allan: sample " + std::to_string(i + 1) + " is not finite");
-  const auto xbuf = angle_buffer(n + 1);
-  integrate_into(y, n, rate_hz, xbuf.get());
-  const double* const xp = xbuf.get();
+  const AngleBuffer xbuf = angle_buffer(n + 1);
+  // A sum of finite doubles cannot overflow a long double (its range reaches 1e4932), so
+  // the sum is finite exactly when every sample is: one pass checks and sums.
+  const long double sum = sum_of(y, n);
+  if (!std::isfinite(sum))
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isfinite(y[i]))
+        throw InvalidInput("allan: sample " + std::to_string(i + 1) + " is not finite");
+  integrate_into(y, n, rate_hz, sum, xbuf.p.get());
+  const double* const xp = xbuf.p.get();
   const double tau0 = 1.0 / rate_hz;
   const auto N = static_cast<std::int64_t>(n);
   const AllanEstimator est = options.estimator;

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gyroarray/core/errors.hpp>
@@ -193,6 +194,24 @@ TEST_CASE("allan: forming the angle loses no precision against a long-double ref
     const double ref = static_cast<double>(s / (2.0L * T * (m * tau0) * (m * tau0)));
     CHECK(r.points[k].variance == Approx(ref).epsilon(1e-6));
   }
+}
+
+TEST_CASE("allan: the first non-finite sample is named; large finite ones are no error",
+          "[sim][allan]") {
+  // The finiteness check rides on the long-double sum of the samples: +Inf, -Inf, both
+  // (a NaN sum) and NaN are found at their first index; a sum of many samples near the
+  // largest double stays finite in long double and is not mistaken for one.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> z(1000, 0.25);
+  z[700] = inf;
+  CHECK_THROWS_WITH(allan_deviation(z, 100.0), Catch::Contains("sample 701 is not finite"));
+  z[300] = -inf;
+  CHECK_THROWS_WITH(allan_deviation(z, 100.0), Catch::Contains("sample 301 is not finite"));
+  z[10] = std::nan("");
+  CHECK_THROWS_WITH(allan_deviation(z, 100.0), Catch::Contains("sample 11 is not finite"));
+  std::vector<double> big(1000, std::numeric_limits<double>::max());
+  for (std::size_t k = 0; k < big.size(); k += 2) big[k] = -std::numeric_limits<double>::max() / 3;
+  CHECK_NOTHROW(allan_deviation(big, 100.0));
 }
 
 TEST_CASE("allan: bad input is rejected with a clear error", "[sim][allan]") {
