@@ -335,17 +335,53 @@ void parse_chunk(std::string_view bytes, std::size_t begin, std::size_t end, std
   const void* first_nl = std::memchr(cb, '\n', std::min<std::size_t>(cn, 4096));
   const std::size_t first_len = first_nl ? static_cast<std::size_t>(static_cast<const char*>(first_nl) - cb) + 1 : cn;
   const std::size_t estimate = cn / std::max<std::size_t>(first_len, 1) + cn / std::max<std::size_t>(first_len, 1) / 8 + 16;
-  if (o.line_numbers) out.line.reserve(estimate);
-  if (L.cols.time >= 0) out.time.reserve(estimate);
-  for (auto& r : out.rates) r.reserve(estimate);
+  if (o.line_numbers) {
+    out.line.reserve(estimate);
+    advise_huge_pages(out.line.data(), estimate * sizeof(std::int64_t));
+  }
+  if (L.cols.time >= 0) out.time = reserved_doubles(estimate);
+  for (auto& r : out.rates) r = reserved_doubles(estimate);
   const std::string& comment = o.comment_prefix;
   const bool one_field = L.expected_fields == 1 && !quotes;
   FieldSplitter splitter;
   std::vector<std::string_view> fields;
   std::vector<double> values(L.cols.rates.size());
   std::string_view line;
+  // A column of numbers, no time column: a line that is one finite number and its line
+  // end is taken at once (fast_float stops at the line end; delimiters that could be part
+  // of a number, a comment prefix it could start with, '+', blanks, NaN, Inf, an
+  // unterminated or very long number, anything else: the general path below, which
+  // gives the same double for such a line).
+  const bool number_per_line = one_field && L.cols.time < 0 && values.size() == 1 &&
+                               (L.delim == '\0' || std::strchr("0123456789.+-eE", L.delim) == nullptr);
+  const char* const base = bytes.data();
+  const char* const cend = base + end;
   try {
-    while (lines.next(line)) {
+    while (true) {
+      if (number_per_line && lines.pos < end) {
+        const char* const p = base + lines.pos;
+        const char c0 = *p;
+        if ((is_digit(c0) || c0 == '-' || c0 == '.') && (comment.empty() || c0 != comment.front())) {
+          double v = 0.0;
+          const fast_float::from_chars_result r = fast_float::from_chars(p, cend, v);
+          const char* q = r.ptr;
+          if (r.ec == std::errc() && q - p <= 4096 && std::isfinite(v)) {
+            const char* next = nullptr;
+            if (q == cend) next = cend;
+            else if (*q == '\n') next = q + 1;
+            else if (*q == '\r' && q + 1 < cend && q[1] == '\n') next = q + 2;
+            if (next != nullptr) {
+              ++lines.line_no;
+              lines.pos = static_cast<std::size_t>(next - base);
+              out.rates[0].push_back(v * L.rscale);
+              if (o.line_numbers) out.line.push_back(lines.line_no);
+              ++out.samples;
+              continue;
+            }
+          }
+        }
+      }
+      if (!lines.next(line)) break;
       const std::int64_t n = lines.line_no;
       const std::string_view t = trim_blanks(line);
       if (t.empty()) continue;
@@ -551,9 +587,12 @@ Imported parse_text(std::string_view bytes, const std::string& name, const Impor
   std::size_t total = 0;
   for (const ChunkResult& c : chunks) total += c.samples;
   if (chunks.size() > 1) {
-    if (o.line_numbers) r.line.reserve(total);
-    if (r.time_s) r.time_s->reserve(total);
-    for (auto& ch : r.channels) ch.rate_dps.reserve(total);
+    if (o.line_numbers) {
+      r.line.reserve(total);
+      advise_huge_pages(r.line.data(), total * sizeof(std::int64_t));
+    }
+    if (r.time_s) *r.time_s = reserved_doubles(total);
+    for (auto& ch : r.channels) ch.rate_dps = reserved_doubles(total);
   }
   if (chunks.size() == 1) {  // nothing to join: the chunk's vectors are the recording's
     ChunkResult& c = chunks[0];

@@ -662,6 +662,64 @@ TEST_CASE("import: .npy files numpy would not write, or that do not hold what th
   fails("len.npy", longhdr, "does not fit the file");
 }
 
+TEST_CASE("import: a column of numbers reads the same whether a line takes the one-number path or "
+          "the general one",
+          "[io][import][determinism]") {
+  // A blank before each line end sends every line through the general path (the blank
+  // is trimmed there); without it, lines that are one finite number take the short path.
+  const std::vector<std::string> odd = {"1.5",     "-0.25",   ".5",       "5.",      "+1.5",      " 2.5",
+                                        "1e-3",    "1E+3",    "1e",       "-",       "inf",       "-inf",
+                                        "nan",     "1.5 2.5", "1.5,2.5",  "# note",  "",          "   ",
+                                        "1.5\r",   "7\r\r",   "0x10",     "1.5x",    "00012",     "-0",
+                                        "1e400",   "4.9e-324", "1.5\t",    "\"3\"",    std::string(5000, '1'),
+                                        "0." + std::string(4100, '3')};
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<std::string> lines;
+  for (int k = 0; k < 300000; ++k) {
+    if (k % 997 == 5) lines.push_back(odd[static_cast<std::size_t>(k / 997) % odd.size()]);
+    else lines.push_back(fmt::format("{:.17g}", noise(rng)));
+  }
+  std::string fast, general;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const bool last = k + 1 == lines.size();
+    fast += lines[k] + (last ? "" : "\n");  // the last line without its line end
+    general += lines[k] + (last ? " " : " \n");
+  }
+  for (const int threads : {1, 3}) {
+    for (const std::string comment : {"#", "1"}) {
+      ImportOptions o;
+      o.threads = threads;
+      o.header = HeaderMode::kAbsent;
+      o.comment_prefix = comment;
+      o.rate_unit = RateUnit::kRadPerS;
+      INFO("threads " << threads << ", comment prefix " << comment);
+      const Imported a = import_text(fast, "fast.txt", o);
+      const Imported b = import_text(general, "general.txt", o);
+      CHECK(a.recording.size() > 250000);  // fewer with "1" as the comment prefix
+      CHECK(a.recording.channels.at(0).rate_dps == b.recording.channels.at(0).rate_dps);
+      CHECK(a.recording.line == b.recording.line);
+      CHECK(a.lines_read == b.lines_read);
+      REQUIRE(a.findings.size() == b.findings.size());
+      for (std::size_t i = 0; i < a.findings.size(); ++i) {
+        CHECK(a.findings[i].first_line == b.findings[i].first_line);
+        CHECK(a.findings[i].last_line == b.findings[i].last_line);
+        CHECK(a.findings[i].count == b.findings[i].count);
+        CHECK(a.findings[i].kind == b.findings[i].kind);
+      }
+    }
+  }
+  // A delimiter that can be part of a number splits the line as before: 1e5 is two fields.
+  ImportOptions e;
+  e.delimiter = 'e';
+  e.header = HeaderMode::kAbsent;
+  e.field_count = 1;
+  const Imported split = import_text("2.5\n1e5\n3\n", "e.txt", e);
+  CHECK(split.recording.channels.at(0).rate_dps == std::vector<double>{2.5, 3.0});
+  REQUIRE(split.findings.size() == 1);
+  CHECK(split.findings[0].kind == FindingKind::kFieldCount);
+}
+
 TEST_CASE("import: text parsed in 1, 2, 3 or 8 threads gives the same recording and findings",
           "[io][import][determinism]") {
   // About 6 MB (above the parallel threshold), with bad lines of both kinds spread across
