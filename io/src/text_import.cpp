@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -438,13 +439,34 @@ void parse_chunk(std::string_view bytes, std::size_t begin, std::size_t end, std
   out.lines = lines.line_no - line_no;
 }
 
-/// The automatic thread count: OpenMP's, less the cores other processes keep busy (the
-/// 1-minute load average, as libgomp's dynamic mode counts them), at least 1.
+/// Tasks running or waiting to run right now, this one included (the fourth field of
+/// /proc/loadavg, "running/total"), or -1 where there is no such file.
+int runnable_now() {
+  std::FILE* f = std::fopen("/proc/loadavg", "r");
+  if (f == nullptr) return -1;
+  double l1 = 0.0, l5 = 0.0, l15 = 0.0;
+  int running = -1, total = 0;
+  const bool ok = std::fscanf(f, "%lf %lf %lf %d/%d", &l1, &l5, &l15, &running, &total) == 5;
+  std::fclose(f);
+  return ok ? running : -1;
+}
+
+/// The automatic thread count: OpenMP's, less the cores other processes keep busy, at
+/// least 1. Busy cores are the tasks runnable now other than this one; the 1-minute load
+/// average (libgomp's dynamic mode) only where that count is not to be had: it remembers
+/// the last minute, and so counted the run before this one of the same sequential job
+/// (a benchmark or a script reading file after file) as a busy core.
 int idle_threads() {
   const int most = omp_get_max_threads();
-  double load[1] = {0.0};
-  if (::getloadavg(load, 1) != 1) return most;
-  const int busy = static_cast<int>(std::floor(load[0]));
+  int busy = 0;
+  const int running = runnable_now();
+  if (running >= 1) {
+    busy = running - 1;
+  } else {
+    double load[1] = {0.0};
+    if (::getloadavg(load, 1) != 1) return most;
+    busy = static_cast<int>(std::floor(load[0]));
+  }
   return std::clamp(omp_get_num_procs() - busy, 1, std::max(most, 1));
 }
 

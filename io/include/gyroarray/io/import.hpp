@@ -78,8 +78,9 @@ struct ImportOptions {
   /// synchronisation refuse such a recording). Findings name lines either way.
   bool line_numbers = true;
 
-  /// Threads for parsing text (0 = automatic: OpenMP's count less the cores the load
-  /// average says are busy). The result does not depend on it.
+  /// Threads for parsing text (0 = automatic: OpenMP's count less the cores that other
+  /// tasks runnable now keep busy, from /proc/loadavg; the 1-minute load average where
+  /// that is missing). The result does not depend on it.
   int threads = 0;
 
   /// Throws InvalidInput naming the bad field.
