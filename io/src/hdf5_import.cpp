@@ -158,6 +158,30 @@ void check_layout(const H5::DataSet& ds, const hsize_t* dims, int rank, const st
   }
 }
 
+/// The common case of a dataset whose bytes are the doubles as they are in memory: one
+/// contiguous, allocated block of little-endian IEEE float64 in the file itself (not an
+/// external file), placed inside the file (check_layout). Then its n values are copied
+/// from the mapped file into `out` (reserved for them), as libhdf5's read would copy them
+/// (no conversion), without its zero-filled buffer and read call, and `finite` tells
+/// whether all are finite. False (nothing done) for any other dataset.
+bool contiguous_f64_copy(const H5::DataSet& ds, const std::string& path, std::size_t n, std::vector<double>& out,
+                         bool& finite) {
+  if (n == 0) return false;
+  const H5::DSetCreatPropList plist = ds.getCreatePlist();
+  if (plist.getLayout() != H5D_CONTIGUOUS || plist.getExternalCount() != 0) return false;
+  const H5::DataType type = ds.getDataType();
+  if (H5Tequal(type.getId(), H5T_IEEE_F64LE) <= 0 || H5Tequal(H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE) <= 0) return false;
+  H5D_space_status_t status{};
+  if (H5Dget_space_status(ds.getId(), &status) < 0 || status != H5D_SPACE_STATUS_ALLOCATED) return false;
+  const haddr_t offset = H5Dget_offset(ds.getId());
+  if (offset == HADDR_UNDEF || offset % alignof(double) != 0) return false;
+  const MappedFile file(path);
+  const std::string_view bytes = file.bytes();
+  if (offset > bytes.size() || (bytes.size() - offset) / sizeof(double) < n) return false;
+  append_doubles(bytes.data() + offset, n, out, finite);
+  return true;
+}
+
 /// The HDF5 read; with `metadata_only` everything up to (not including) reading the data.
 Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matlab, bool metadata_only) {
   H5::Exception::dontPrint();
@@ -210,12 +234,14 @@ Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matl
           : reversed ? "Leave out --transpose if the dataset is stored (samples, channels)."
                      : "If it is stored (channels, samples), give --transpose."));
     if (metadata_only) return Table{};
-    std::vector<double> buf = reserved_doubles(d0 * d1);
-    buf.resize(d0 * d1);
-    if (!buf.empty()) ds.read(buf.data(), H5::PredType::NATIVE_DOUBLE);
     Table t;
     t.rows = rows;
     t.cols = cols;
+    std::vector<double> buf = reserved_doubles(d0 * d1);
+    if (!contiguous_f64_copy(ds, path, d0 * d1, buf, t.all_finite)) {
+      buf.resize(d0 * d1);
+      if (!buf.empty()) ds.read(buf.data(), H5::PredType::NATIVE_DOUBLE);
+    }
     if (rank == 2 && reversed) {
       t.v = reserved_doubles(buf.size());
       t.v.resize(buf.size());

@@ -213,6 +213,20 @@ void advise_huge_pages(const void* p, std::size_t bytes) {
 #endif
 }
 
+void append_doubles(const char* p, std::size_t n, std::vector<double>& out, bool& finite) {
+  constexpr std::size_t kBlock = 2048;
+  const double* d = reinterpret_cast<const double*>(p);
+  bool ok = true;
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    const std::size_t at = out.size();
+    out.insert(out.end(), d + b, d + e);
+    const double* o = out.data() + at;
+    for (std::size_t i = 0; i < e - b; ++i) ok &= std::isfinite(o[i]);
+  }
+  finite = ok;
+}
+
 std::vector<double> reserved_doubles(std::size_t n) {
   std::vector<double> v;
   v.reserve(n);

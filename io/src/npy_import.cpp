@@ -177,21 +177,14 @@ NpyHeader read_header(std::string_view bytes, const std::string& path) {
 /// each block while it is still in cache).
 template <class T>
 void widen(const char* p, std::size_t n, std::vector<double>& out, bool& finite) {
-  constexpr std::size_t kBlock = 2048;
-  bool ok = true;
   if constexpr (std::is_same_v<T, double>) {  // little-endian host (checked above)
     if (reinterpret_cast<std::uintptr_t>(p) % alignof(double) == 0) {
-      const double* d = reinterpret_cast<const double*>(p);
-      for (std::size_t b = 0; b < n; b += kBlock) {
-        const std::size_t e = std::min(n, b + kBlock);
-        out.insert(out.end(), d + b, d + e);
-        const double* o = out.data() + b;
-        for (std::size_t i = 0; i < e - b; ++i) ok &= std::isfinite(o[i]);
-      }
-      finite = ok;
+      append_doubles(p, n, out, finite);
       return;
     }
   }
+  constexpr std::size_t kBlock = 2048;
+  bool ok = true;
   double block[kBlock];
   for (std::size_t b = 0; b < n; b += kBlock) {
     const std::size_t e = std::min(n, b + kBlock);

@@ -234,6 +234,59 @@ TEST_CASE("import: a plain HDF5 dataset at a path is read as rows = samples, or 
   CHECK(tr.recording.channels[1].rate_dps == std::vector<double>{2, 5, 8, 11, 14});
 }
 
+TEST_CASE("import: a contiguous float64 dataset (copied from the mapped file) reads as the chunked, "
+          "compressed and float32 ones libhdf5 reads",
+          "[recorded][import][hdf5]") {
+  TempDir dir("h5copy");
+  const std::string path = dir.file("layouts.h5");
+  const hsize_t n = 5003;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::vector<double> v(2 * n);
+  for (double& x : v) x = noise(rng);
+  v[2 * 4200 + 1] = std::nan("");  // row 4201 of the 2-column sets: a finding
+  std::vector<float> f(n);
+  for (hsize_t k = 0; k < n; ++k) f[k] = static_cast<float>(v[2 * k]);
+  {
+    H5::H5File file(path, H5F_ACC_TRUNC);
+    const hsize_t d1[1] = {n}, d2[2] = {n, 2}, chunk2[2] = {1000, 2};
+    file.createDataSet("/contiguous", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2)).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::DSetCreatPropList chunked;
+    chunked.setChunk(2, chunk2);
+    file.createDataSet("/chunked", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2), chunked).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::DSetCreatPropList deflated;
+    deflated.setChunk(2, chunk2);
+    deflated.setDeflate(6);
+    file.createDataSet("/deflated", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2), deflated).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/big_endian", H5::PredType::IEEE_F64BE, H5::DataSpace(2, d2)).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/f32", H5::PredType::IEEE_F32LE, H5::DataSpace(1, d1)).write(f.data(), H5::PredType::NATIVE_FLOAT);
+    std::vector<double> widened(f.begin(), f.end());
+    file.createDataSet("/f32_as_f64", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d1)).write(widened.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/unwritten", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d1));
+  }
+  ImportOptions o;
+  o.rate_unit = RateUnit::kRadPerS;
+  auto read = [&](const std::string& name) {
+    o.dataset = name;
+    return import_file(path, o);
+  };
+  const Imported c = read("/contiguous");
+  REQUIRE(c.recording.channels.size() == 2);
+  CHECK(c.recording.size() == n - 1);
+  REQUIRE(c.findings.size() == 1);
+  CHECK(c.findings[0].first_line == 4201);
+  for (const std::string name : {"/chunked", "/deflated", "/big_endian"}) {
+    INFO(name);
+    const Imported other = read(name);
+    for (std::size_t ch = 0; ch < 2; ++ch) CHECK(other.recording.channels.at(ch).rate_dps == c.recording.channels[ch].rate_dps);
+    REQUIRE(other.findings.size() == 1);
+    CHECK(other.findings[0].first_line == 4201);
+  }
+  CHECK(read("/f32").recording.channels.at(0).rate_dps == read("/f32_as_f64").recording.channels.at(0).rate_dps);
+  const Imported unwritten = read("/unwritten");  // no storage yet: libhdf5's fill values (0)
+  CHECK(unwritten.recording.channels.at(0).rate_dps == std::vector<double>(n, 0.0));
+}
+
 TEST_CASE("import: a dataset that reads as more channels than samples is refused with the fix",
           "[io][import][hdf5][hostile]") {
   TempDir dir("h5wide");

@@ -66,6 +66,12 @@ void advise_huge_pages(const void* p, std::size_t bytes);
 /// (resize would zero-fill it first).
 std::vector<double> reserved_doubles(std::size_t n);
 
+/// Appends the n doubles at p (aligned for double, in the host's order: the callers check
+/// that the file's is the same) to `out`, block by
+/// block, and sets `finite` to whether all of them are (each block is checked while it
+/// is still in cache).
+void append_doubles(const char* p, std::size_t n, std::vector<double>& out, bool& finite);
+
 /// A number field: blanks and matching quotes around it are ignored, a leading '+' is
 /// allowed; the whole rest must be a decimal or scientific number, inf or infinity
 /// (parsed correctly rounded, as strtod in the C locale). NaN and anything else: false.
