@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -231,6 +232,59 @@ TEST_CASE("import: a plain HDF5 dataset at a path is read as rows = samples, or 
   REQUIRE(tr.recording.size() == 5);
   REQUIRE(tr.recording.channels.size() == 3);
   CHECK(tr.recording.channels[1].rate_dps == std::vector<double>{2, 5, 8, 11, 14});
+}
+
+TEST_CASE("import: a contiguous float64 dataset (copied from the mapped file) reads as the chunked, "
+          "compressed and float32 ones libhdf5 reads",
+          "[recorded][import][hdf5]") {
+  TempDir dir("h5copy");
+  const std::string path = dir.file("layouts.h5");
+  const hsize_t n = 5003;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::vector<double> v(2 * n);
+  for (double& x : v) x = noise(rng);
+  v[2 * 4200 + 1] = std::nan("");  // row 4201 of the 2-column sets: a finding
+  std::vector<float> f(n);
+  for (hsize_t k = 0; k < n; ++k) f[k] = static_cast<float>(v[2 * k]);
+  {
+    H5::H5File file(path, H5F_ACC_TRUNC);
+    const hsize_t d1[1] = {n}, d2[2] = {n, 2}, chunk2[2] = {1000, 2};
+    file.createDataSet("/contiguous", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2)).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::DSetCreatPropList chunked;
+    chunked.setChunk(2, chunk2);
+    file.createDataSet("/chunked", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2), chunked).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::DSetCreatPropList deflated;
+    deflated.setChunk(2, chunk2);
+    deflated.setDeflate(6);
+    file.createDataSet("/deflated", H5::PredType::IEEE_F64LE, H5::DataSpace(2, d2), deflated).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/big_endian", H5::PredType::IEEE_F64BE, H5::DataSpace(2, d2)).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/f32", H5::PredType::IEEE_F32LE, H5::DataSpace(1, d1)).write(f.data(), H5::PredType::NATIVE_FLOAT);
+    std::vector<double> widened(f.begin(), f.end());
+    file.createDataSet("/f32_as_f64", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d1)).write(widened.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/unwritten", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d1));
+  }
+  ImportOptions o;
+  o.rate_unit = RateUnit::kRadPerS;
+  auto read = [&](const std::string& name) {
+    o.dataset = name;
+    return import_file(path, o);
+  };
+  const Imported c = read("/contiguous");
+  REQUIRE(c.recording.channels.size() == 2);
+  CHECK(c.recording.size() == n - 1);
+  REQUIRE(c.findings.size() == 1);
+  CHECK(c.findings[0].first_line == 4201);
+  for (const std::string name : {"/chunked", "/deflated", "/big_endian"}) {
+    INFO(name);
+    const Imported other = read(name);
+    for (std::size_t ch = 0; ch < 2; ++ch) CHECK(other.recording.channels.at(ch).rate_dps == c.recording.channels[ch].rate_dps);
+    REQUIRE(other.findings.size() == 1);
+    CHECK(other.findings[0].first_line == 4201);
+  }
+  CHECK(read("/f32").recording.channels.at(0).rate_dps == read("/f32_as_f64").recording.channels.at(0).rate_dps);
+  const Imported unwritten = read("/unwritten");  // no storage yet: libhdf5's fill values (0)
+  CHECK(unwritten.recording.channels.at(0).rate_dps == std::vector<double>(n, 0.0));
 }
 
 TEST_CASE("import: a dataset that reads as more channels than samples is refused with the fix",
@@ -557,6 +611,83 @@ TEST_CASE("import: numpy .npy arrays (f8, f4, i4, i2; 1-D and 2-D; v1 and v2 hea
   CHECK(t.recording.channels[1].rate_dps == std::vector<double>{6, 7, 8, 9, 10});
 }
 
+TEST_CASE("import: a long .npy array reads as the text of the same numbers does, to the last bit, in "
+          "every dtype, scaled or not, NaN rows found in any block",
+          "[io][import][npy]") {
+  // 5003 values: more than two of the reader's copy blocks, and a partial one at the end.
+  TempDir dir("npylong");
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  const std::size_t n = 5003;
+  std::vector<double> f8(n);
+  std::vector<float> f4(n);
+  std::vector<std::int32_t> i4(n);
+  std::vector<std::int16_t> i2(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    f8[k] = noise(rng);
+    f4[k] = static_cast<float>(noise(rng));
+    i4[k] = static_cast<std::int32_t>(std::lround(1000.0 * noise(rng)));
+    i2[k] = static_cast<std::int16_t>(std::lround(100.0 * noise(rng)));
+  }
+  auto as_text = [](const auto& v) {
+    std::string t;
+    for (const auto& x : v) t += fmt::format("{:.17g}\n", static_cast<double>(x));
+    return t;
+  };
+  for (const RateUnit unit : {RateUnit::kDegPerS, RateUnit::kRadPerS, RateUnit::kCounts}) {
+    ImportOptions o;
+    o.rate_unit = unit;
+    if (unit == RateUnit::kCounts) o.sensitivity_lsb_per_dps = 131.0;
+    INFO(to_string(unit));
+    CHECK(import_file(dir.write("f8.npy", npy_bytes("<f8", fmt::format("({},)", n), raw(f8))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(f8), "f8.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("f4.npy", npy_bytes("<f4", fmt::format("({},)", n), raw(f4))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(f4), "f4.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("i4.npy", npy_bytes("<i4", fmt::format("({},)", n), raw(i4))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(i4), "i4.txt", o).recording.channels.at(0).rate_dps);
+    CHECK(import_file(dir.write("i2.npy", npy_bytes("<i2", fmt::format("({},)", n), raw(i2))), o).recording.channels.at(0).rate_dps ==
+          import_text(as_text(i2), "i2.txt", o).recording.channels.at(0).rate_dps);
+  }
+  // A NaN in the third block, an Inf in the last: those rows are findings, the rest samples.
+  std::vector<double> bad = f8;
+  bad[4500] = std::nan("");
+  bad[5001] = std::numeric_limits<double>::infinity();
+  std::vector<float> bad4 = f4;
+  bad4[4100] = std::numeric_limits<float>::quiet_NaN();
+  const ImportOptions o;
+  const Imported b8 = import_file(dir.write("bad8.npy", npy_bytes("<f8", fmt::format("({},)", n), raw(bad))), o);
+  const Imported b4 = import_file(dir.write("bad4.npy", npy_bytes("<f4", fmt::format("({},)", n), raw(bad4))), o);
+  for (const auto& [im, rows] : {std::pair{&b8, std::vector<std::int64_t>{4501, 5002}}, std::pair{&b4, std::vector<std::int64_t>{4101}}}) {
+    std::vector<std::int64_t> found;
+    for (const Finding& f : im->findings) {
+      CHECK(f.kind == FindingKind::kMalformedLine);
+      found.push_back(f.first_line);
+    }
+    CHECK(found == rows);
+    CHECK(im->recording.size() == n - rows.size());
+  }
+  // Two columns, with and without --transpose, as the text of the same table.
+  std::vector<double> two(2 * n), two_t(2 * n);
+  std::string text2;
+  for (std::size_t k = 0; k < n; ++k) {
+    two[2 * k] = f8[k];
+    two[2 * k + 1] = -f8[n - 1 - k];
+    two_t[k] = two[2 * k];
+    two_t[n + k] = two[2 * k + 1];
+    text2 += fmt::format("{:.17g},{:.17g}\n", two[2 * k], two[2 * k + 1]);
+  }
+  ImportOptions r;
+  r.rate_unit = RateUnit::kRadPerS;
+  const Imported from_text = import_text(text2, "two.csv", r);
+  const Imported rows = import_file(dir.write("two.npy", npy_bytes("<f8", fmt::format("({}, 2)", n), raw(two))), r);
+  r.transpose = true;
+  const Imported cols = import_file(dir.write("two_t.npy", npy_bytes("<f8", fmt::format("(2, {})", n), raw(two_t))), r);
+  for (std::size_t c = 0; c < 2; ++c) {
+    CHECK(rows.recording.channels.at(c).rate_dps == from_text.recording.channels.at(c).rate_dps);
+    CHECK(cols.recording.channels.at(c).rate_dps == from_text.recording.channels.at(c).rate_dps);
+  }
+}
+
 TEST_CASE("import: .npy files numpy would not write, or that do not hold what they say, are refused",
           "[io][import][npy][hostile]") {
   TempDir dir("npybad");
@@ -582,6 +713,64 @@ TEST_CASE("import: .npy files numpy would not write, or that do not hold what th
   longhdr[8] = '\xff';
   longhdr[9] = '\xff';
   fails("len.npy", longhdr, "does not fit the file");
+}
+
+TEST_CASE("import: a column of numbers reads the same whether a line takes the one-number path or "
+          "the general one",
+          "[io][import][determinism]") {
+  // A blank before each line end sends every line through the general path (the blank
+  // is trimmed there); without it, lines that are one finite number take the short path.
+  const std::vector<std::string> odd = {"1.5",     "-0.25",   ".5",       "5.",      "+1.5",      " 2.5",
+                                        "1e-3",    "1E+3",    "1e",       "-",       "inf",       "-inf",
+                                        "nan",     "1.5 2.5", "1.5,2.5",  "# note",  "",          "   ",
+                                        "1.5\r",   "7\r\r",   "0x10",     "1.5x",    "00012",     "-0",
+                                        "1e400",   "4.9e-324", "1.5\t",    "\"3\"",    std::string(5000, '1'),
+                                        "0." + std::string(4100, '3')};
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<std::string> lines;
+  for (int k = 0; k < 300000; ++k) {
+    if (k % 997 == 5) lines.push_back(odd[static_cast<std::size_t>(k / 997) % odd.size()]);
+    else lines.push_back(fmt::format("{:.17g}", noise(rng)));
+  }
+  std::string fast, general;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const bool last = k + 1 == lines.size();
+    fast += lines[k] + (last ? "" : "\n");  // the last line without its line end
+    general += lines[k] + (last ? " " : " \n");
+  }
+  for (const int threads : {1, 3}) {
+    for (const std::string comment : {"#", "1"}) {
+      ImportOptions o;
+      o.threads = threads;
+      o.header = HeaderMode::kAbsent;
+      o.comment_prefix = comment;
+      o.rate_unit = RateUnit::kRadPerS;
+      INFO("threads " << threads << ", comment prefix " << comment);
+      const Imported a = import_text(fast, "fast.txt", o);
+      const Imported b = import_text(general, "general.txt", o);
+      CHECK(a.recording.size() > 250000);  // fewer with "1" as the comment prefix
+      CHECK(a.recording.channels.at(0).rate_dps == b.recording.channels.at(0).rate_dps);
+      CHECK(a.recording.line == b.recording.line);
+      CHECK(a.lines_read == b.lines_read);
+      REQUIRE(a.findings.size() == b.findings.size());
+      for (std::size_t i = 0; i < a.findings.size(); ++i) {
+        CHECK(a.findings[i].first_line == b.findings[i].first_line);
+        CHECK(a.findings[i].last_line == b.findings[i].last_line);
+        CHECK(a.findings[i].count == b.findings[i].count);
+        CHECK(a.findings[i].kind == b.findings[i].kind);
+      }
+    }
+  }
+  // A delimiter that can be part of a number splits the line as before: 1e5 is two fields.
+  ImportOptions e;
+  e.delimiter = 'e';
+  e.header = HeaderMode::kAbsent;
+  e.field_count = 1;
+  const Imported split = import_text("2.5\n1e5\n3\n", "e.txt", e);
+  CHECK(split.recording.channels.at(0).rate_dps == std::vector<double>{2.5, 3.0});
+  REQUIRE(split.findings.size() == 1);
+  CHECK(split.findings[0].kind == FindingKind::kFieldCount);
 }
 
 TEST_CASE("import: text parsed in 1, 2, 3 or 8 threads gives the same recording and findings",
