@@ -111,11 +111,14 @@ void run_allan(const AllanArgs& a) {
   if (!a.tau.empty()) o.allan.tau_s = parse_finite_list(a.tau, "--taus");
   const FlagNames flags = {{"rate_hz", "--rate-hz"}, {"confidence", "--confidence"}, {"tau_s", "--taus"}};
   naming_flags(flags, [&] { o.validate(); });
-  const recorded::Recording rec = read_rates(a);
+  recorded::Recording rec = read_rates(a);
   if (a.rate_hz == 0.0 && !rec.time_s)
     throw InvalidInput("--rate-hz: give the sample rate of the data (> 0 Hz), or a time column "
                        "(--time-col N or --time-name NAME) to take the mean rate from");
-  const recorded::AllanAnalysis an = naming_flags(flags, [&] { return recorded::allan_analysis(rec, o); });
+  const std::size_t samples = rec.size();
+  const bool has_time = rec.time_s.has_value();
+  // The recording is consumed: the angle is formed over its samples.
+  const recorded::AllanAnalysis an = naming_flags(flags, [&] { return recorded::allan_analysis(std::move(rec), o); });
   io::OutputBatch out;
   if (!a.kalibr_out.empty())
     out.add_text(a.kalibr_out, naming_flags({{"Kalibr noise", "--kalibr"}}, [&] {
@@ -127,7 +130,7 @@ void run_allan(const AllanArgs& a) {
     plot_allan_figure(plot_base(a.plot),
                       io::allan_plot_data(an, fmt::format("{} deviation of {} ({} samples at {:g} Hz)",
                                                           sim::to_string(o.allan.estimator), a.file,
-                                                          rec.size(), an.rate_hz)),
+                                                          samples, an.rate_hz)),
                       to_stderr);
   };
 
@@ -141,13 +144,13 @@ void run_allan(const AllanArgs& a) {
       doc["channels"] = nlohmann::json::array();
       for (const auto& c : an.channels) doc["channels"].push_back(channel_json(a, an, c));
     }
-    if (rec.time_s) doc["time_base"] = an.time_base_note;
+    if (has_time) doc["time_base"] = an.time_base_note;
     print(doc.dump(2) + "\n");
     plot(true);
     return;
   }
   std::string t;
-  if (rec.time_s) t += an.time_base_note + "\n";
+  if (has_time) t += an.time_base_note + "\n";
   for (std::size_t i = 0; i < an.channels.size(); ++i)
     t += (i ? "\n" : "") + channel_table(a, an, an.channels[i]);
   if (!a.kalibr_out.empty()) t += "wrote " + a.kalibr_out + "\n";

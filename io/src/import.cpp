@@ -229,8 +229,10 @@ void append_doubles(const char* p, std::size_t n, std::vector<double>& out, bool
 
 std::vector<double> reserved_doubles(std::size_t n) {
   std::vector<double> v;
-  v.reserve(n);
-  advise_huge_pages(v.data(), n * sizeof(double));
+  // One spare slot: sim::allan_deviation(std::move(v)) forms the integrated angle (n + 1
+  // values) over the samples themselves instead of in a second array.
+  v.reserve(n + 1);
+  advise_huge_pages(v.data(), (n + 1) * sizeof(double));
   return v;
 }
 

@@ -118,7 +118,11 @@ UniformRate uniform_rate(const Recording& recording, double given_rate_hz) {
   return u;
 }
 
-AllanAnalysis allan_analysis(const Recording& recording, const AllanAnalysisOptions& options) {
+namespace {
+
+/// allan_analysis of `recording`; with `consume` its samples are handed to
+/// sim::allan_deviation, which forms the angle over them.
+AllanAnalysis allan_analysis_of(Recording& recording, bool consume, const AllanAnalysisOptions& options) {
   options.validate();
   recording.validate();
   AllanAnalysis out;
@@ -127,11 +131,12 @@ AllanAnalysis allan_analysis(const Recording& recording, const AllanAnalysisOpti
   const UniformRate u = uniform_rate(recording, options.rate_hz);
   out.rate_hz = u.rate_hz;
   out.time_base_note = u.note;
-  for (const Channel& ch : recording.channels) {
+  for (Channel& ch : recording.channels) {
     ChannelAllan c;
     c.channel = ch.name;
     c.source_column = ch.source_column;
-    c.allan = sim::allan_deviation(ch.rate_dps, out.rate_hz, options.allan);
+    c.allan = consume ? sim::allan_deviation(std::move(ch.rate_dps), out.rate_hz, options.allan)
+                      : sim::allan_deviation(ch.rate_dps, out.rate_hz, options.allan);
     if (fit_applies(c.allan.estimator)) {
       try {
         c.fit = sim::fit_noise_terms(c.allan);
@@ -145,6 +150,17 @@ AllanAnalysis allan_analysis(const Recording& recording, const AllanAnalysisOpti
     out.channels.push_back(std::move(c));
   }
   return out;
+}
+
+}  // namespace
+
+AllanAnalysis allan_analysis(const Recording& recording, const AllanAnalysisOptions& options) {
+  // Not consumed, so never written to.
+  return allan_analysis_of(const_cast<Recording&>(recording), false, options);
+}
+
+AllanAnalysis allan_analysis(Recording&& recording, const AllanAnalysisOptions& options) {
+  return allan_analysis_of(recording, true, options);
 }
 
 SensorCharacterization characterize(const Recording& recording, const CharacterizeOptions& options) {

@@ -228,6 +228,18 @@ long double sum_of(const double* y, std::size_t n) {
   return sum;
 }
 
+// One Neumaier-compensated step of the angle: adds v to the running sum s (its lost low
+// parts in comp) and returns the angle (s + comp) tau0. Branch-free: the lost low part of
+// whichever operand is smaller.
+inline double angle_step(double v, double tau0, double& s, double& comp) {
+  const double t = s + v;
+  const bool s_big = std::abs(s) >= std::abs(v);
+  const double big = s_big ? s : v, small = s_big ? v : s;
+  comp += (big - t) + small;
+  s = t;
+  return (s + comp) * tau0;
+}
+
 // x_k = tau0 sum_{i<k} (y_i - mean), k = 0..n, into out[0..n], Neumaier-compensated;
 // `sum` is sum_of(y, n).
 void integrate_into(const double* y, std::size_t n, double rate_hz, long double sum, double* x) {
@@ -235,16 +247,24 @@ void integrate_into(const double* y, std::size_t n, double rate_hz, long double 
   const double tau0 = 1.0 / rate_hz;
   double s = 0.0, comp = 0.0;
   x[0] = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double v = y[i] - mean;
-    const double t = s + v;
-    // Branch-free Neumaier step: the lost low part of whichever operand is smaller.
-    const bool s_big = std::abs(s) >= std::abs(v);
-    const double big = s_big ? s : v, small = s_big ? v : s;
-    comp += (big - t) + small;
-    s = t;
-    x[i + 1] = (s + comp) * tau0;
+  for (std::size_t i = 0; i < n; ++i) x[i + 1] = angle_step(y[i] - mean, tau0, s, comp);
+}
+
+// The same angle written over the samples themselves: buf holds y_0..y_{n-1} and has room
+// for n + 1 values; x_k lands in buf[k]. Each y_i is read before its slot is written, and
+// the arithmetic is integrate_into's, so the angle is the same to the last bit.
+void integrate_in_place(double* buf, std::size_t n, double rate_hz, long double sum) {
+  const double mean = static_cast<double>(sum / static_cast<long double>(n));
+  const double tau0 = 1.0 / rate_hz;
+  double s = 0.0, comp = 0.0;
+  double next = buf[0];
+  buf[0] = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double v = next - mean;
+    next = buf[i + 1];
+    buf[i + 1] = angle_step(v, tau0, s, comp);
   }
+  buf[n] = angle_step(next - mean, tau0, s, comp);
 }
 
 // Uninitialised buffer for the angle (n + 1 doubles; up to 800 MB for 1e8 samples),
@@ -277,22 +297,54 @@ std::vector<double> integrated_angle(const double* y, std::size_t n, double rate
   return x;
 }
 
-AllanResult allan_deviation(const double* y, std::size_t n, double rate_hz,
-                            const AllanOptions& options) {
+namespace {
+
+void check_allan_input(std::size_t n, double rate_hz, const AllanOptions& options) {
   options.validate();
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
     throw InvalidInput("allan: rate_hz must be > 0 Hz");
   if (n < 3) throw InvalidInput("allan: needs at least 3 samples, got " + std::to_string(n));
-  const AngleBuffer xbuf = angle_buffer(n + 1);
-  // A sum of finite doubles cannot overflow a long double (its range reaches 1e4932), so
-  // the sum is finite exactly when every sample is: one pass checks and sums.
+}
+
+// A sum of finite doubles cannot overflow a long double (its range reaches 1e4932), so
+// the sum is finite exactly when every sample is: one pass checks and sums.
+long double checked_sum(const double* y, std::size_t n) {
   const long double sum = sum_of(y, n);
   if (!std::isfinite(sum))
     for (std::size_t i = 0; i < n; ++i)
       if (!std::isfinite(y[i]))
         throw InvalidInput("allan: sample " + std::to_string(i + 1) + " is not finite");
-  integrate_into(y, n, rate_hz, sum, xbuf.p.get());
-  const double* const xp = xbuf.p.get();
+  return sum;
+}
+
+/// The deviations from the angle xp[0..n] of n samples.
+AllanResult allan_from_angle(const double* xp, std::size_t n, double rate_hz, const AllanOptions& options);
+
+}  // namespace
+
+AllanResult allan_deviation(const double* y, std::size_t n, double rate_hz,
+                            const AllanOptions& options) {
+  check_allan_input(n, rate_hz, options);
+  const AngleBuffer xbuf = angle_buffer(n + 1);
+  integrate_into(y, n, rate_hz, checked_sum(y, n), xbuf.p.get());
+  return allan_from_angle(xbuf.p.get(), n, rate_hz, options);
+}
+
+AllanResult allan_deviation(std::vector<double>&& rate_dps, double rate_hz, const AllanOptions& options) {
+  std::vector<double> y = std::move(rate_dps);
+  // Without a spare slot the angle needs its own buffer (growing the vector would copy).
+  if (y.capacity() == y.size()) return allan_deviation(y.data(), y.size(), rate_hz, options);
+  check_allan_input(y.size(), rate_hz, options);
+  const std::size_t n = y.size();
+  const long double sum = checked_sum(y.data(), n);
+  y.push_back(0.0);  // within capacity: no copy
+  integrate_in_place(y.data(), n, rate_hz, sum);
+  return allan_from_angle(y.data(), n, rate_hz, options);
+}
+
+namespace {
+
+AllanResult allan_from_angle(const double* xp, std::size_t n, double rate_hz, const AllanOptions& options) {
   const double tau0 = 1.0 / rate_hz;
   const auto N = static_cast<std::int64_t>(n);
   const AllanEstimator est = options.estimator;
@@ -365,6 +417,8 @@ AllanResult allan_deviation(const double* y, std::size_t n, double rate_hz,
   }
   return out;
 }
+
+}  // namespace
 
 AllanResult allan_deviation(const std::vector<double>& y, double rate_hz,
                             const AllanOptions& options) {

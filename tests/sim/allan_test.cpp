@@ -229,3 +229,45 @@ TEST_CASE("allan: bad input is rejected with a clear error", "[sim][allan]") {
   CHECK_THROWS_AS(fit_noise_terms(allan_deviation(std::vector<double>(100, 1.0), 100.0, o)),
                   InvalidInput);
 }
+
+TEST_CASE("allan: the angle formed over the consumed samples gives the same bits",
+          "[sim][allan]") {
+  // A vector with a spare slot (as io's readers leave one) takes the in-place path; the
+  // deviations must equal the copying path's exactly, for every estimator and for the
+  // shortest record, and a vector without the slot falls back to the copy.
+  std::uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5 + 3.0;  // offset: a mean to remove
+  };
+  for (std::size_t n : {std::size_t{3}, std::size_t{4}, std::size_t{1000}, std::size_t{65537}}) {
+    std::vector<double> y(n);
+    for (double& v : y) v = next();
+    for (AllanEstimator e : {AllanEstimator::kOverlapping, AllanEstimator::kNonOverlapping,
+                             AllanEstimator::kModified, AllanEstimator::kHadamard}) {
+      AllanOptions o;
+      o.estimator = e;
+      if (n < 6 && e != AllanEstimator::kOverlapping && e != AllanEstimator::kNonOverlapping) continue;
+      const AllanResult ref = allan_deviation(y, 100.0, o);
+      std::vector<double> spare;
+      spare.reserve(n + 1);
+      spare.assign(y.begin(), y.end());
+      REQUIRE(spare.capacity() > spare.size());
+      const AllanResult in_place = allan_deviation(std::move(spare), 100.0, o);
+      const AllanResult copied = allan_deviation(std::vector<double>(y), 100.0, o);
+      REQUIRE(in_place.points.size() == ref.points.size());
+      REQUIRE(copied.points.size() == ref.points.size());
+      for (std::size_t k = 0; k < ref.points.size(); ++k) {
+        INFO("n " << n << " estimator " << static_cast<int>(e) << " point " << k);
+        CHECK(in_place.points[k].variance == ref.points[k].variance);
+        CHECK(in_place.points[k].deviation_low == ref.points[k].deviation_low);
+        CHECK(copied.points[k].variance == ref.points[k].variance);
+      }
+    }
+  }
+  std::vector<double> bad;
+  bad.reserve(11);
+  bad.assign(10, 1.0);
+  bad[4] = std::nan("");
+  CHECK_THROWS_WITH(allan_deviation(std::move(bad), 100.0), Catch::Contains("sample 5 is not finite"));
+}

@@ -61,7 +61,8 @@ std::uint64_t memory_ceiling_bytes();
 /// before they are first touched (one fault per 2 MB instead of 512); no-op elsewhere.
 void advise_huge_pages(const void* p, std::size_t bytes);
 
-/// An empty vector with room for n doubles whose storage is advised huge pages (for the
+/// An empty vector with room for n + 1 doubles (the spare one for sim::allan_deviation's
+/// in-place angle) whose storage is advised huge pages (for the
 /// large sample arrays): fill it with insert/push_back, which write each page once
 /// (resize would zero-fill it first).
 std::vector<double> reserved_doubles(std::size_t n);

@@ -115,6 +115,9 @@ struct AllanAnalysis {
 /// as uniformly spaced (`gyroarray allan`; characterize() does the same per axis, with
 /// the statistics besides).
 AllanAnalysis allan_analysis(const Recording& recording, const AllanAnalysisOptions& options = {});
+/// The same, consuming the recording's samples: the integrated angle is formed over them
+/// (sim::allan_deviation), so a long record needs no second array. Same result.
+AllanAnalysis allan_analysis(Recording&& recording, const AllanAnalysisOptions& options = {});
 
 /// Characterises every channel of one recording. Throws InvalidInput when the sample
 /// rate cannot be determined or a channel has fewer than 3 samples.

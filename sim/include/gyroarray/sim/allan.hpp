@@ -66,6 +66,11 @@ AllanResult allan_deviation(const double* rate_dps, std::size_t n, double rate_h
                             const AllanOptions& options = {});
 AllanResult allan_deviation(const std::vector<double>& rate_dps, double rate_hz,
                             const AllanOptions& options = {});
+/// The same, consuming the samples: when the vector has room for one more value (the
+/// readers of io/ reserve it) the integrated angle is formed over the samples themselves,
+/// without a second array of n doubles. The result is the same to the last bit.
+AllanResult allan_deviation(std::vector<double>&& rate_dps, double rate_hz,
+                            const AllanOptions& options = {});
 
 /// The integrated angle x_k (k = 0..n) used above [deg], mean removed, compensated sum.
 std::vector<double> integrated_angle(const double* rate_dps, std::size_t n, double rate_hz);
