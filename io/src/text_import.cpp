@@ -452,21 +452,21 @@ int runnable_now() {
 }
 
 /// The automatic thread count: OpenMP's, less the cores other processes keep busy, at
-/// least 1. Busy cores are the tasks runnable now other than this one; the 1-minute load
-/// average (libgomp's dynamic mode) only where that count is not to be had: it remembers
-/// the last minute, and so counted the run before this one of the same sequential job
-/// (a benchmark or a script reading file after file) as a busy core.
+/// least 1. A core is busy when both counts agree: the tasks runnable now other than this
+/// one (a snapshot, which a momentary shell or kernel worker inflates) and the 1-minute
+/// load average (which remembers the last minute, and so counts the previous run of a
+/// sequential job, a benchmark or a script reading file after file). Either alone where
+/// the other is not to be had.
 int idle_threads() {
   const int most = omp_get_max_threads();
-  int busy = 0;
+  double load[1] = {0.0};
+  const bool have_load = ::getloadavg(load, 1) == 1;
+  const int averaged = have_load ? static_cast<int>(std::floor(load[0])) : 0;
   const int running = runnable_now();
-  if (running >= 1) {
-    busy = running - 1;
-  } else {
-    double load[1] = {0.0};
-    if (::getloadavg(load, 1) != 1) return most;
-    busy = static_cast<int>(std::floor(load[0]));
-  }
+  int busy = 0;
+  if (running >= 1) busy = have_load ? std::min(running - 1, averaged) : running - 1;
+  else if (have_load) busy = averaged;
+  else return most;
   return std::clamp(omp_get_num_procs() - busy, 1, std::max(most, 1));
 }
 

@@ -79,8 +79,8 @@ struct ImportOptions {
   bool line_numbers = true;
 
   /// Threads for parsing text (0 = automatic: OpenMP's count less the cores that other
-  /// tasks runnable now keep busy, from /proc/loadavg; the 1-minute load average where
-  /// that is missing). The result does not depend on it.
+  /// tasks keep busy, by both the tasks runnable now and the 1-minute load average of
+  /// /proc/loadavg). The result does not depend on it.
   int threads = 0;
 
   /// Throws InvalidInput naming the bad field.
