@@ -46,6 +46,21 @@ void write_matlab_matrix(const std::string& path, const std::string& name,
 
 }  // namespace
 
+namespace {
+/// The findings of two imports of the same lines: the same ranges, counts and kinds (and
+/// messages, when both name the same file).
+void check_same_findings(const Imported& a, const Imported& b, bool same_messages) {
+  REQUIRE(a.findings.size() == b.findings.size());
+  for (std::size_t i = 0; i < a.findings.size(); ++i) {
+    if (same_messages) CHECK(a.findings[i].message == b.findings[i].message);
+    CHECK(a.findings[i].first_line == b.findings[i].first_line);
+    CHECK(a.findings[i].last_line == b.findings[i].last_line);
+    CHECK(a.findings[i].count == b.findings[i].count);
+    CHECK(a.findings[i].kind == b.findings[i].kind);
+  }
+}
+}  // namespace
+
 TEST_CASE("import: CSV with a header maps columns by name, converts ms and rad/s, keeps lines",
           "[recorded][import]") {
   TempDir dir("csv");
@@ -753,13 +768,7 @@ TEST_CASE("import: a column of numbers reads the same whether a line takes the o
       CHECK(a.recording.channels.at(0).rate_dps == b.recording.channels.at(0).rate_dps);
       CHECK(a.recording.line == b.recording.line);
       CHECK(a.lines_read == b.lines_read);
-      REQUIRE(a.findings.size() == b.findings.size());
-      for (std::size_t i = 0; i < a.findings.size(); ++i) {
-        CHECK(a.findings[i].first_line == b.findings[i].first_line);
-        CHECK(a.findings[i].last_line == b.findings[i].last_line);
-        CHECK(a.findings[i].count == b.findings[i].count);
-        CHECK(a.findings[i].kind == b.findings[i].kind);
-      }
+      check_same_findings(a, b, /*same_messages=*/false);  // the messages name the file
     }
   }
   // A delimiter that can be part of a number splits the line as before: 1e5 is two fields.
@@ -807,13 +816,7 @@ TEST_CASE("import: text parsed in 1, 2, 3 or 8 threads gives the same recording 
     CHECK(*many.recording.time_s == *one.recording.time_s);
     CHECK(many.recording.channels[1].rate_dps == one.recording.channels[1].rate_dps);
     CHECK(many.lines_read == one.lines_read);
-    REQUIRE(many.findings.size() == one.findings.size());
-    for (std::size_t i = 0; i < one.findings.size(); ++i) {
-      CHECK(many.findings[i].message == one.findings[i].message);
-      CHECK(many.findings[i].first_line == one.findings[i].first_line);
-      CHECK(many.findings[i].last_line == one.findings[i].last_line);
-      CHECK(many.findings[i].count == one.findings[i].count);
-    }
+    check_same_findings(many, one, /*same_messages=*/true);
   }
 }
 
