@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 
 #include <algorithm>
@@ -160,21 +161,29 @@ void check_layout(const H5::DataSet& ds, const hsize_t* dims, int rank, const st
 
 /// The common case of a dataset whose bytes are the doubles as they are in memory: one
 /// contiguous, allocated block of little-endian IEEE float64 in the file itself (not an
-/// external file), placed inside the file (check_layout). Then its n values are copied
-/// from the mapped file into `out` (reserved for them), as libhdf5's read would copy them
-/// (no conversion), without its zero-filled buffer and read call, and `finite` tells
-/// whether all are finite. False (nothing done) for any other dataset.
-bool contiguous_f64_copy(const H5::DataSet& ds, const std::string& path, std::size_t n, std::vector<double>& out,
-                         bool& finite) {
-  if (n == 0) return false;
+/// external file), placed inside the file (check_layout), aligned for double. Its byte
+/// offset in the file into `offset`; false for any other dataset.
+bool contiguous_f64_offset(const H5::DataSet& ds, std::uint64_t& offset_out) {
   const H5::DSetCreatPropList plist = ds.getCreatePlist();
   if (plist.getLayout() != H5D_CONTIGUOUS || plist.getExternalCount() != 0) return false;
   const H5::DataType type = ds.getDataType();
-  if (H5Tequal(type.getId(), H5T_IEEE_F64LE) <= 0 || H5Tequal(H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE) <= 0) return false;
+  if (H5Tequal(type.getId(), H5T_IEEE_F64LE) <= 0 || H5Tequal(H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE) <= 0)
+    return false;
   H5D_space_status_t status{};
   if (H5Dget_space_status(ds.getId(), &status) < 0 || status != H5D_SPACE_STATUS_ALLOCATED) return false;
   const haddr_t offset = H5Dget_offset(ds.getId());
   if (offset == HADDR_UNDEF || offset % alignof(double) != 0) return false;
+  offset_out = static_cast<std::uint64_t>(offset);
+  return true;
+}
+
+/// The n doubles at byte `offset` of the file, copied from its mapping into `out`
+/// (reserved for them), as libhdf5's read would copy them (no conversion), without its
+/// zero-filled buffer and read call; `finite` tells whether all are finite. False
+/// (nothing done) when the file is too short for them.
+bool copy_f64_at(const std::string& path, std::uint64_t offset, std::size_t n, std::vector<double>& out,
+                 bool& finite) {
+  if (n == 0) return false;
   const MappedFile file(path);
   const std::string_view bytes = file.bytes();
   if (offset > bytes.size() || (bytes.size() - offset) / sizeof(double) < n) return false;
@@ -182,8 +191,39 @@ bool contiguous_f64_copy(const H5::DataSet& ds, const std::string& path, std::si
   return true;
 }
 
-/// The HDF5 read; with `metadata_only` everything up to (not including) reading the data.
-Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matlab, bool metadata_only) {
+/// The table of the d0 x d1 values in buf as stored (a 1-D array when rank is 1): MATLAB
+/// and --transpose datasets (`reversed`) are transposed into rows of samples.
+Table table_of(std::vector<double> buf, int rank, bool reversed, std::size_t d0, std::size_t d1,
+               std::size_t rows, std::size_t cols, bool all_finite) {
+  Table t;
+  t.rows = rows;
+  t.cols = cols;
+  t.all_finite = all_finite;
+  if (rank == 2 && reversed) {
+    t.v = reserved_doubles(buf.size());
+    t.v.resize(buf.size());
+    for (std::size_t c = 0; c < d0; ++c)
+      for (std::size_t r = 0; r < d1; ++r) t.v[r * t.cols + c] = buf[c * d1 + r];
+  } else {
+    t.v = std::move(buf);
+  }
+  return t;
+}
+
+/// What the metadata probe tells the parent so that it can take the data without libhdf5:
+/// a contiguous float64 dataset's place in the file and the table's shape (plain bytes,
+/// sent through a pipe).
+struct DirectPlan {
+  std::uint64_t offset = 0;
+  std::uint64_t d0 = 0, d1 = 0, rows = 0, cols = 0;
+  std::int32_t rank = 0;
+  std::uint8_t reversed = 0, usable = 0;
+};
+
+/// The HDF5 read; with `metadata_only` everything up to (not including) reading the data,
+/// and `plan` (when given) says where a contiguous float64 dataset's values lie.
+Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matlab, bool metadata_only,
+                      DirectPlan* plan = nullptr) {
   H5::Exception::dontPrint();
   require_regular_file(path);
   if (H5::H5File::isHdf5(path) <= 0) {
@@ -233,24 +273,19 @@ Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matl
               ? "It is a MATLAB variable: read it with --format mat (MATLAB stores column-major)."
           : reversed ? "Leave out --transpose if the dataset is stored (samples, channels)."
                      : "If it is stored (channels, samples), give --transpose."));
-    if (metadata_only) return Table{};
-    Table t;
-    t.rows = rows;
-    t.cols = cols;
+    std::uint64_t offset = 0;
+    const bool direct = d0 * d1 > 0 && contiguous_f64_offset(ds, offset);
+    if (metadata_only) {
+      if (plan != nullptr && direct) *plan = {offset, d0, d1, rows, cols, rank, reversed, 1};
+      return Table{};
+    }
     std::vector<double> buf = reserved_doubles(d0 * d1);
-    if (!contiguous_f64_copy(ds, path, d0 * d1, buf, t.all_finite)) {
+    bool all_finite = false;
+    if (!direct || !copy_f64_at(path, offset, d0 * d1, buf, all_finite)) {
       buf.resize(d0 * d1);
       if (!buf.empty()) ds.read(buf.data(), H5::PredType::NATIVE_DOUBLE);
     }
-    if (rank == 2 && reversed) {
-      t.v = reserved_doubles(buf.size());
-      t.v.resize(buf.size());
-      for (std::size_t c = 0; c < d0; ++c)
-        for (std::size_t r = 0; r < d1; ++r) t.v[r * t.cols + c] = buf[c * d1 + r];
-    } else {
-      t.v = std::move(buf);
-    }
-    return t;
+    return table_of(std::move(buf), rank, reversed, d0, d1, rows, cols, all_finite);
   } catch (const H5::Exception& e) {
     throw InvalidInput(fmt::format("{}: HDF5 error reading '{}': {}", path, o.dataset,
                                    e.getDetailMsg()));
@@ -265,7 +300,7 @@ Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matl
 /// here.
 constexpr unsigned kProbeSeconds = 20;
 
-void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bool matlab) {
+void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bool matlab, DirectPlan& plan) {
   int fds[2];
   if (::pipe(fds) != 0) return;  // no probe possible: read directly (as before)
   std::fflush(nullptr);
@@ -284,7 +319,9 @@ void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bo
     int code = 0;
     std::string message;
     try {
-      (void)read_hdf5_table(path, o, matlab, true);
+      DirectPlan found;
+      (void)read_hdf5_table(path, o, matlab, true, &found);
+      message.assign(reinterpret_cast<const char*>(&found), sizeof found);  // exit 0: the plan
     } catch (const InvalidInput& e) {
       code = 3;
       message = e.what();
@@ -319,6 +356,8 @@ void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bo
   if (WIFEXITED(status) && WEXITSTATUS(status) == 3) throw InvalidInput(message);
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
     throw InvalidInput(fmt::format("{}: reading the file's metadata failed: {}", path, message));
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && message.size() == sizeof plan)
+    std::memcpy(&plan, message.data(), sizeof plan);
 }
 
 }  // namespace
@@ -388,9 +427,25 @@ Imported import_from_table(Table t, const std::string& path, const ImportOptions
 }
 
 Imported import_table(const std::string& path, const ImportOptions& o, bool matlab) {
-  probe_metadata_in_child(path, o, matlab);
-  return import_from_table(read_hdf5_table(path, o, matlab, false), path, o, matlab ? "mat" : "hdf5",
-                           "'" + o.dataset + "'");
+  DirectPlan plan;
+  probe_metadata_in_child(path, o, matlab, plan);
+  const std::string what = "'" + o.dataset + "'";
+  const char* format = matlab ? "mat" : "hdf5";
+  if (plan.usable) {
+    // The probe has checked the file and found a contiguous float64 dataset: its values
+    // are copied from the mapped file without opening it with libhdf5 again (the same
+    // bytes libhdf5's read would copy). A file that changed since is read by libhdf5.
+    const auto n = static_cast<std::size_t>(plan.d0 * plan.d1);
+    std::vector<double> buf = reserved_doubles(n);
+    bool all_finite = false;
+    if (copy_f64_at(path, plan.offset, n, buf, all_finite))
+      return import_from_table(table_of(std::move(buf), plan.rank, plan.reversed != 0,
+                                        static_cast<std::size_t>(plan.d0), static_cast<std::size_t>(plan.d1),
+                                        static_cast<std::size_t>(plan.rows), static_cast<std::size_t>(plan.cols),
+                                        all_finite),
+                               path, o, format, what);
+  }
+  return import_from_table(read_hdf5_table(path, o, matlab, false), path, o, format, what);
 }
 
 }  // namespace gyroarray::io::detail
