@@ -28,6 +28,40 @@ gyroarray_require(OpenMP_CXX_FOUND "OpenMP for C++" "g++ (libgomp1)")
 find_package(HDF5 QUIET COMPONENTS C CXX)
 gyroarray_require(HDF5_FOUND "HDF5 with its C++ API" libhdf5-dev)
 
+# Executables link Debian's static HDF5 archives (libhdf5-dev ships them next to the
+# shared ones). Debian's libhdf5.so needs libcurl (for the S3 driver, unused here) and
+# with it about 35 more shared libraries; loading them cost 7.5 ms of every command's
+# start (19 ms -> 11.5 ms for `gyroarray --version` on the 2-core VM, docs/recorded.md
+# section 9). The static archive brings only the objects used, none of them curl's.
+# Shared objects (the Python module) keep libhdf5.so: the archives are not built -fPIC.
+# gyroarray_hdf5 picks per consuming target: $<TARGET_PROPERTY:TYPE> in a link interface
+# is the type of the target being linked.
+option(GYROARRAY_HDF5_STATIC "Link executables with the static HDF5 archives" ON)
+add_library(gyroarray_hdf5 INTERFACE)
+set(_gyroarray_hdf5_link HDF5::HDF5)
+if(GYROARRAY_HDF5_STATIC)
+  get_filename_component(_hdf5_dir "${HDF5_C_LIBRARY_hdf5}" DIRECTORY)
+  find_library(GYROARRAY_HDF5_C_ARCHIVE NAMES libhdf5.a libhdf5_serial.a
+               HINTS "${_hdf5_dir}" NO_DEFAULT_PATH)
+  find_library(GYROARRAY_HDF5_CXX_ARCHIVE NAMES libhdf5_cpp.a libhdf5_serial_cpp.a
+               HINTS "${_hdf5_dir}" NO_DEFAULT_PATH)
+  find_library(GYROARRAY_SZIP_LIBRARY NAMES sz)
+  find_package(ZLIB QUIET)
+  if(GYROARRAY_HDF5_C_ARCHIVE AND GYROARRAY_HDF5_CXX_ARCHIVE AND GYROARRAY_SZIP_LIBRARY
+     AND ZLIB_FOUND)
+    set(_gyroarray_hdf5_static ${GYROARRAY_HDF5_CXX_ARCHIVE} ${GYROARRAY_HDF5_C_ARCHIVE}
+        ${GYROARRAY_SZIP_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS} m)
+    set(_gyroarray_hdf5_link
+        "$<IF:$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>,${_gyroarray_hdf5_static},HDF5::HDF5>")
+    target_include_directories(gyroarray_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+    target_compile_definitions(gyroarray_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+  else()
+    message(STATUS "gyroarray: HDF5's static archives (or libsz, zlib) not found: "
+                   "executables link libhdf5.so")
+  endif()
+endif()
+target_link_libraries(gyroarray_hdf5 INTERFACE ${_gyroarray_hdf5_link})
+
 find_package(yaml-cpp QUIET)
 gyroarray_require(yaml-cpp_FOUND "yaml-cpp" libyaml-cpp-dev)
 

@@ -8,4 +8,4 @@ gyroarray_module(io
           src/recorded_files.cpp src/fusion_report.cpp src/raw_output.cpp src/fdi_report.cpp
   PUBLIC_DEPS gyroarray::recorded gyroarray::optim gyroarray::sim yaml-cpp
               nlohmann_json::nlohmann_json
-  PRIVATE_DEPS HDF5::HDF5 fmt::fmt OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS $<BUILD_INTERFACE:gyroarray_hdf5> $<INSTALL_INTERFACE:HDF5::HDF5> fmt::fmt OpenMP::OpenMP_CXX)
