@@ -5,6 +5,7 @@
 // damaged or hostile file is refused with a message, never handed to libhdf5's reader.
 #include <H5Cpp.h>
 #include <fmt/format.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +18,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -181,14 +184,18 @@ bool contiguous_f64_offset(const H5::DataSet& ds, std::uint64_t& offset_out) {
 /// (reserved for them), as libhdf5's read would copy them (no conversion), without its
 /// zero-filled buffer and read call; `finite` tells whether all are finite. False
 /// (nothing done) when the file is too short for them.
-bool copy_f64_at(const std::string& path, std::uint64_t offset, std::size_t n, std::vector<double>& out,
+bool copy_f64_at(const MappedFile& file, std::uint64_t offset, std::size_t n, std::vector<double>& out,
                  bool& finite) {
   if (n == 0) return false;
-  const MappedFile file(path);
   const std::string_view bytes = file.bytes();
   if (offset > bytes.size() || (bytes.size() - offset) / sizeof(double) < n) return false;
   append_doubles(bytes.data() + offset, n, out, finite);
   return true;
+}
+
+bool copy_f64_at(const std::string& path, std::uint64_t offset, std::size_t n, std::vector<double>& out,
+                 bool& finite) {
+  return n != 0 && copy_f64_at(MappedFile(path), offset, n, out, finite);
 }
 
 /// The table of the d0 x d1 values in buf as stored (a 1-D array when rank is 1): MATLAB
@@ -300,7 +307,11 @@ Table read_hdf5_table(const std::string& path, const ImportOptions& o, bool matl
 /// here.
 constexpr unsigned kProbeSeconds = 20;
 
-void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bool matlab, DirectPlan& plan) {
+///
+/// `while_waiting` is called again and again while the child works, until it returns
+/// false: a step of work for this core, which would otherwise idle.
+void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bool matlab, DirectPlan& plan,
+                             const std::function<bool()>& while_waiting) {
   int fds[2];
   if (::pipe(fds) != 0) return;  // no probe possible: read directly (as before)
   std::fflush(nullptr);
@@ -338,6 +349,11 @@ void probe_metadata_in_child(const std::string& path, const ImportOptions& o, bo
     ::_exit(code);
   }
   ::close(fds[1]);
+  if (while_waiting) {
+    pollfd ready{fds[0], POLLIN, 0};
+    while (::poll(&ready, 1, 0) == 0 && while_waiting()) {
+    }
+  }
   std::string message;
   char chunk[4096];
   for (ssize_t r; (r = ::read(fds[0], chunk, sizeof chunk)) > 0;) message.append(chunk, static_cast<std::size_t>(r));
@@ -427,8 +443,46 @@ Imported import_from_table(Table t, const std::string& path, const ImportOptions
 }
 
 Imported import_table(const std::string& path, const ImportOptions& o, bool matlab) {
+  // While the child reads the metadata (several ms), this core prepares the most likely
+  // case, one float64 dataset that fills most of the file: it maps the file and faults in
+  // its pages, and reserves room for file size / 8 samples and faults that in, 2 MB at a
+  // time, until the child answers. Nothing is read or written through these pages yet.
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  constexpr std::size_t kStep = std::size_t{2} << 20;
+  std::optional<MappedFile> mapped;
+  std::vector<double> likely;
+  std::size_t src_done = 0;
+  std::size_t dst_done = 0;
+  std::function<bool()> prepare;
+  if (!ec && file_bytes >= 4 * kStep && file_bytes / 2 < memory_ceiling_bytes()) {
+    prepare = [&]() {
+      if (!mapped) {
+        try {  // a failure here only ends the preparation: the read reports it
+          mapped.emplace(path);
+          likely = reserved_doubles(static_cast<std::size_t>(file_bytes / sizeof(double)));
+        } catch (const std::exception&) {
+          return false;
+        }
+        return true;
+      }
+      const std::string_view src = mapped->bytes();
+      const std::size_t dst_bytes = likely.capacity() * sizeof(double);
+      if (src_done < src.size()) {
+        const std::size_t len = std::min(kStep, src.size() - src_done);
+        if (!populate_pages(src.data() + src_done, len, false)) return false;
+        src_done += len;
+      }
+      if (dst_done < dst_bytes) {
+        const std::size_t len = std::min(kStep, dst_bytes - dst_done);
+        if (!populate_pages(reinterpret_cast<const char*>(likely.data()) + dst_done, len, true)) return false;
+        dst_done += len;
+      }
+      return src_done < src.size() || dst_done < dst_bytes;
+    };
+  }
   DirectPlan plan;
-  probe_metadata_in_child(path, o, matlab, plan);
+  probe_metadata_in_child(path, o, matlab, plan, prepare);
   const std::string what = "'" + o.dataset + "'";
   const char* format = matlab ? "mat" : "hdf5";
   if (plan.usable) {
@@ -436,9 +490,11 @@ Imported import_table(const std::string& path, const ImportOptions& o, bool matl
     // are copied from the mapped file without opening it with libhdf5 again (the same
     // bytes libhdf5's read would copy). A file that changed since is read by libhdf5.
     const auto n = static_cast<std::size_t>(plan.d0 * plan.d1);
-    std::vector<double> buf = reserved_doubles(n);
+    std::vector<double> buf = likely.capacity() >= n + 1 ? std::move(likely) : reserved_doubles(n);
+    likely = std::vector<double>();
+    if (!mapped) mapped.emplace(path);
     bool all_finite = false;
-    if (copy_f64_at(path, plan.offset, n, buf, all_finite))
+    if (copy_f64_at(*mapped, plan.offset, n, buf, all_finite))
       return import_from_table(table_of(std::move(buf), plan.rank, plan.reversed != 0,
                                         static_cast<std::size_t>(plan.d0), static_cast<std::size_t>(plan.d1),
                                         static_cast<std::size_t>(plan.rows), static_cast<std::size_t>(plan.cols),

@@ -213,6 +213,23 @@ void advise_huge_pages(const void* p, std::size_t bytes) {
 #endif
 }
 
+bool populate_pages(const void* p, std::size_t bytes, bool write) {
+#if defined(MADV_POPULATE_WRITE) && defined(MADV_POPULATE_READ)
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto begin = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t first = (begin + page - 1) / page * page;
+  const std::uintptr_t last = (begin + bytes) / page * page;
+  if (last <= first) return true;
+  return ::madvise(reinterpret_cast<void*>(first), last - first,
+                   write ? MADV_POPULATE_WRITE : MADV_POPULATE_READ) == 0;
+#else
+  (void)p;
+  (void)bytes;
+  (void)write;
+  return false;
+#endif
+}
+
 void append_doubles(const char* p, std::size_t n, std::vector<double>& out, bool& finite) {
   constexpr std::size_t kBlock = 2048;
   const double* d = reinterpret_cast<const double*>(p);

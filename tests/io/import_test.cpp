@@ -302,6 +302,53 @@ TEST_CASE("import: a contiguous float64 dataset (copied from the mapped file) re
   CHECK(unwritten.recording.channels.at(0).rate_dps == std::vector<double>(n, 0.0));
 }
 
+TEST_CASE("import: in a file of more than 8 MB (its room prepared while the metadata are probed) every "
+          "layout reads the values written",
+          "[recorded][import][hdf5]") {
+  // The parent faults in room for file size / 8 samples while the probe runs: used for a
+  // contiguous float64 set that fits it, left for a float32 set with more samples than
+  // that, and for a chunked one.
+  TempDir dir("h5big");
+  const std::string path = dir.file("big.h5");
+  const hsize_t n = 1200000, n32 = 2600000;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::vector<double> v(n);
+  for (double& x : v) x = noise(rng);
+  std::vector<float> f(n32);
+  for (float& x : f) x = static_cast<float>(noise(rng));
+  {
+    H5::H5File file(path, H5F_ACC_TRUNC);
+    const hsize_t d[1] = {n}, d32[1] = {n32}, chunk[1] = {65536};
+    file.createDataSet("/contiguous", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d)).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::DSetCreatPropList chunked;
+    chunked.setChunk(1, chunk);
+    file.createDataSet("/chunked", H5::PredType::IEEE_F64LE, H5::DataSpace(1, d), chunked).write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    file.createDataSet("/f32", H5::PredType::IEEE_F32LE, H5::DataSpace(1, d32)).write(f.data(), H5::PredType::NATIVE_FLOAT);
+  }
+  REQUIRE(std::filesystem::file_size(path) > (std::uintmax_t{8} << 20));
+  // A vector compared whole would be printed whole on a failure: the first difference.
+  auto same = [](const std::vector<double>& got, const std::vector<double>& want) {
+    if (got.size() != want.size()) {
+      UNSCOPED_INFO("size " << got.size() << " against " << want.size());
+      return false;
+    }
+    const auto d = std::mismatch(got.begin(), got.end(), want.begin());
+    if (d.first == got.end()) return true;
+    UNSCOPED_INFO("sample " << (d.first - got.begin()) << ": " << *d.first << " against " << *d.second);
+    return false;
+  };
+  ImportOptions o;
+  o.rate_unit = RateUnit::kDegPerS;  // the values as written
+  o.dataset = "/contiguous";
+  CHECK(same(import_file(path, o).recording.channels.at(0).rate_dps, v));
+  o.dataset = "/chunked";
+  CHECK(same(import_file(path, o).recording.channels.at(0).rate_dps, v));
+  o.dataset = "/f32";
+  const std::vector<double> widened(f.begin(), f.end());
+  CHECK(same(import_file(path, o).recording.channels.at(0).rate_dps, widened));
+}
+
 TEST_CASE("import: a dataset that reads as more channels than samples is refused with the fix",
           "[io][import][hdf5][hostile]") {
   TempDir dir("h5wide");

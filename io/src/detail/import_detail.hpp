@@ -61,6 +61,11 @@ std::uint64_t memory_ceiling_bytes();
 /// before they are first touched (one fault per 2 MB instead of 512); no-op elsewhere.
 void advise_huge_pages(const void* p, std::size_t bytes);
 
+/// Faults in the whole pages inside [p, p + bytes) now (madvise MADV_POPULATE_WRITE, or
+/// MADV_POPULATE_READ when `write` is false; Linux 5.14), without touching them from C++:
+/// for work done while a core would otherwise wait. False where the kernel cannot.
+bool populate_pages(const void* p, std::size_t bytes, bool write);
+
 /// An empty vector with room for n + 1 doubles (the spare one for sim::allan_deviation's
 /// in-place angle) whose storage is advised huge pages (for the
 /// large sample arrays): fill it with insert/push_back, which write each page once
