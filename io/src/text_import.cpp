@@ -16,6 +16,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -299,11 +300,44 @@ struct BadRun {
   std::string detail;
 };
 
-/// What one chunk of lines gave: samples, bad-line runs, and the first hard error.
+/// What one look at a chunk's bytes tells: its line ends, its first NUL byte, whether
+/// it holds a quote (one pass instead of three).
+struct ChunkScan {
+  std::size_t newlines = 0;
+  std::size_t nul = std::string_view::npos;  ///< offset of the first NUL byte in the chunk
+  bool quote = false;
+};
+
+ChunkScan scan_chunk(const char* p, std::size_t n) {
+  ChunkScan s;
+  constexpr std::size_t kBlock = 4096;
+  for (std::size_t b = 0; b < n; b += kBlock) {
+    const std::size_t e = std::min(n, b + kBlock);
+    unsigned newlines = 0;
+    unsigned char special = 0;
+    for (std::size_t i = b; i < e; ++i) {  // vectorised: counts and flags, no branches
+      const char c = p[i];
+      newlines += c == '\n';
+      special |= static_cast<unsigned char>((c == '\0') | (c == '"'));
+    }
+    s.newlines += newlines;
+    if (special != 0) {
+      if (s.nul == std::string_view::npos)
+        if (const void* z = std::memchr(p + b, '\0', e - b)) s.nul = static_cast<std::size_t>(static_cast<const char*>(z) - p);
+      s.quote = s.quote || std::memchr(p + b, '"', e - b) != nullptr;
+    }
+  }
+  return s;
+}
+
+/// What one chunk of lines gave: samples, bad-line runs, and the first hard error. The
+/// samples go straight to the chunk's own part of the recording's vectors (room for
+/// `room` of them: a line gives at most one sample, so its lines bound them).
 struct ChunkResult {
-  std::vector<double> time;
-  std::vector<std::vector<double>> rates;
-  std::vector<std::int64_t> line;
+  double* time = nullptr;
+  std::vector<double*> rates;
+  std::int64_t* line = nullptr;
+  std::size_t room = 0;
   std::vector<BadRun> malformed, wrong_count;
   std::int64_t lines = 0;     ///< physical lines in the chunk
   std::size_t samples = 0;    ///< data lines read (= line.size() with line numbers)
@@ -321,27 +355,19 @@ void add_bad(std::vector<BadRun>& runs, std::int64_t line_no, std::size_t max_de
 
 /// Parses the data lines of bytes[begin, end) (whole lines), numbered from line_no + 1.
 void parse_chunk(std::string_view bytes, std::size_t begin, std::size_t end, std::int64_t line_no,
-                 const LineLayout& L, const ImportOptions& o, const std::string& name,
+                 const ChunkScan& scan, const LineLayout& L, const ImportOptions& o, const std::string& name,
                  std::size_t max_detailed, ChunkResult& out) {
-  out.rates.assign(L.cols.rates.size(), {});
   LineReader lines{bytes.substr(0, end), begin, line_no, name};
-  // One look at the whole chunk instead of one per line: NUL bytes, quotes, line count.
+  // The chunk was looked at once as a whole instead of line by line: NUL bytes, quotes.
   const char* cb = bytes.data() + begin;
-  const std::size_t cn = end - begin;
   lines.nul_line = std::numeric_limits<std::int64_t>::max();
-  if (const void* nul = std::memchr(cb, '\0', cn))
-    lines.nul_line = line_no + 1 + std::count(cb, static_cast<const char*>(nul), '\n');
-  const bool quotes = std::memchr(cb, '"', cn) != nullptr;
-  // Room for the samples, estimated from the first line's length (grown if short).
-  const void* first_nl = std::memchr(cb, '\n', std::min<std::size_t>(cn, 4096));
-  const std::size_t first_len = first_nl ? static_cast<std::size_t>(static_cast<const char*>(first_nl) - cb) + 1 : cn;
-  const std::size_t estimate = cn / std::max<std::size_t>(first_len, 1) + cn / std::max<std::size_t>(first_len, 1) / 8 + 16;
-  if (o.line_numbers) {
-    out.line.reserve(estimate);
-    advise_huge_pages(out.line.data(), estimate * sizeof(std::int64_t));
-  }
-  if (L.cols.time >= 0) out.time = reserved_doubles(estimate);
-  for (auto& r : out.rates) r = reserved_doubles(estimate);
+  if (scan.nul != std::string_view::npos)
+    lines.nul_line = line_no + 1 + std::count(cb, cb + scan.nul, '\n');
+  const bool quotes = scan.quote;
+  auto make_room = [&out] {
+    if (out.samples == out.room)  // cannot happen: each line gives one sample at most
+      throw std::logic_error("text import: more samples than lines in a chunk");
+  };
   const std::string& comment = o.comment_prefix;
   const bool one_field = L.expected_fields == 1 && !quotes;
   FieldSplitter splitter;
@@ -374,8 +400,9 @@ void parse_chunk(std::string_view bytes, std::size_t begin, std::size_t end, std
             if (next != nullptr) {
               ++lines.line_no;
               lines.pos = static_cast<std::size_t>(next - base);
-              out.rates[0].push_back(v * L.rscale);
-              if (o.line_numbers) out.line.push_back(lines.line_no);
+              make_room();
+              out.rates[0][out.samples] = v * L.rscale;
+              if (out.line != nullptr) out.line[out.samples] = lines.line_no;
               ++out.samples;
               continue;
             }
@@ -428,9 +455,10 @@ void parse_chunk(std::string_view bytes, std::size_t begin, std::size_t end, std
         });
         continue;
       }
-      if (L.cols.time >= 0) out.time.push_back(tv * L.tscale);
-      for (std::size_t i = 0; i < values.size(); ++i) out.rates[i].push_back(values[i] * L.rscale);
-      if (o.line_numbers) out.line.push_back(n);
+      make_room();
+      if (out.time != nullptr) out.time[out.samples] = tv * L.tscale;
+      for (std::size_t i = 0; i < values.size(); ++i) out.rates[i][out.samples] = values[i] * L.rscale;
+      if (out.line != nullptr) out.line[out.samples] = n;
       ++out.samples;
     }
   } catch (...) {  // nothing may leave an OpenMP region: rethrown in order after the join
@@ -588,49 +616,83 @@ Imported parse_text(std::string_view bytes, const std::string& name, const Impor
                                 : std::min<std::size_t>(static_cast<std::size_t>(threads) * 4, 256);
   const std::vector<std::size_t> starts = chunk_starts(bytes, pre.body, bytes.size(), parts);
   const std::size_t nchunks = starts.size() - 1;
-  std::vector<std::int64_t> newlines(nchunks, 0), first_line(nchunks, pre.line_no);
-  if (nchunks > 1) {
-#pragma omp parallel for schedule(static) num_threads(std::max(threads, 1))
-    for (std::size_t c = 0; c < nchunks - 1; ++c)
-      newlines[c] = std::count(bytes.begin() + static_cast<long>(starts[c]),
-                               bytes.begin() + static_cast<long>(starts[c + 1]), '\n');
+  const int team = std::max(threads, 1);
+  std::vector<ChunkScan> scans(nchunks);
+#pragma omp parallel for schedule(static) num_threads(team) if (nchunks > 1)
+  for (std::size_t c = 0; c < nchunks; ++c) scans[c] = scan_chunk(bytes.data() + starts[c], starts[c + 1] - starts[c]);
+  // Each chunk's samples go to their own part of the recording's vectors, sized by the
+  // chunk's lines (one more for a last line without its line end): no per-chunk buffers
+  // and no join. Parts left short (blank, comment or bad lines) are closed up after.
+  std::vector<std::int64_t> first_line(nchunks, pre.line_no);
+  std::vector<std::size_t> offset(nchunks + 1, 0);
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    if (c > 0) first_line[c] = first_line[c - 1] + static_cast<std::int64_t>(scans[c - 1].newlines);
+    offset[c + 1] = offset[c] + scans[c].newlines + 1;
   }
-  for (std::size_t c = 1; c < nchunks; ++c) first_line[c] = first_line[c - 1] + newlines[c - 1];
-  std::vector<ChunkResult> chunks(nchunks);
-  const std::size_t max_detailed = kMaxListedRanges + 1;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(std::max(threads, 1)) if (nchunks > 1)
-  for (std::size_t c = 0; c < nchunks; ++c)
-    parse_chunk(bytes, starts[c], starts[c + 1], first_line[c], pre.layout, o, name, max_detailed, chunks[c]);
-  for (const ChunkResult& c : chunks)
-    if (c.error) std::rethrow_exception(c.error);
-
+  const std::size_t room = offset[nchunks];
   Recording& r = result.recording;
   r = empty_recording(name, o, pre.layout.cols);
+  std::vector<double*> arrays;  // the double vectors' storage, time (if any) first
+  {
+    const std::size_t vectors = r.channels.size() + (r.time_s ? 1 : 0) + (o.line_numbers ? 1 : 0);
+    const long double memory = static_cast<long double>(room) * 8.0L * static_cast<long double>(vectors);
+    if (memory > static_cast<long double>(memory_ceiling_bytes()))
+      throw InvalidInput(fmt::format("{}: {} lines would need {:.3g} GB of memory to import, more than half of "
+                                     "this machine's ({:.3g} GB)",
+                                     name, room - nchunks, static_cast<double>(memory) / 1e9,
+                                     static_cast<double>(memory_ceiling_bytes()) / 1e9));
+  }
+  auto prepare = [&](std::vector<double>& v) {
+    v = reserved_doubles(room);
+    arrays.push_back(v.data());
+  };
+  if (r.time_s) prepare(*r.time_s);
+  for (auto& ch : r.channels) prepare(ch.rate_dps);
+  if (o.line_numbers) {
+    r.line.reserve(room);
+    advise_huge_pages(r.line.data(), room * sizeof(std::int64_t));
+  }
+  // Fault the parts in where they will be written (the kernel's zeroing of fresh pages
+  // is the largest cost here, and parallel), then value-initialise the now present pages.
+#pragma omp parallel for schedule(static) num_threads(team) if (nchunks > 1)
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    const std::size_t len = offset[c + 1] - offset[c];
+    for (double* a : arrays) (void)populate_pages(a + offset[c], len * sizeof(double), true);
+    if (o.line_numbers) (void)populate_pages(r.line.data() + offset[c], len * sizeof(std::int64_t), true);
+  }
+  if (r.time_s) r.time_s->resize(room);
+  for (auto& ch : r.channels) ch.rate_dps.resize(room);
+  if (o.line_numbers) r.line.resize(room);
+  std::vector<ChunkResult> chunks(nchunks);
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    ChunkResult& k = chunks[c];
+    k.room = offset[c + 1] - offset[c];
+    if (r.time_s) k.time = r.time_s->data() + offset[c];
+    for (auto& ch : r.channels) k.rates.push_back(ch.rate_dps.data() + offset[c]);
+    if (o.line_numbers) k.line = r.line.data() + offset[c];
+  }
+  const std::size_t max_detailed = kMaxListedRanges + 1;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team) if (nchunks > 1)
+  for (std::size_t c = 0; c < nchunks; ++c)
+    parse_chunk(bytes, starts[c], starts[c + 1], first_line[c], scans[c], pre.layout, o, name, max_detailed,
+                chunks[c]);
+  for (const ChunkResult& c : chunks)
+    if (c.error) std::rethrow_exception(c.error);
+  // Close up the parts, in order.
   std::size_t total = 0;
-  for (const ChunkResult& c : chunks) total += c.samples;
-  if (chunks.size() > 1) {
-    if (o.line_numbers) {
-      r.line.reserve(total);
-      advise_huge_pages(r.line.data(), total * sizeof(std::int64_t));
+  for (std::size_t c = 0; c < nchunks; ++c) {
+    const std::size_t got = chunks[c].samples;
+    if (offset[c] != total && got > 0) {
+      if (r.time_s) std::memmove(r.time_s->data() + total, r.time_s->data() + offset[c], got * sizeof(double));
+      for (auto& ch : r.channels)
+        std::memmove(ch.rate_dps.data() + total, ch.rate_dps.data() + offset[c], got * sizeof(double));
+      if (o.line_numbers) std::memmove(r.line.data() + total, r.line.data() + offset[c], got * sizeof(std::int64_t));
     }
-    if (r.time_s) *r.time_s = reserved_doubles(total);
-    for (auto& ch : r.channels) ch.rate_dps = reserved_doubles(total);
+    total += got;
   }
-  if (chunks.size() == 1) {  // nothing to join: the chunk's vectors are the recording's
-    ChunkResult& c = chunks[0];
-    r.line = std::move(c.line);
-    if (r.time_s) *r.time_s = std::move(c.time);
-    for (std::size_t i = 0; i < r.channels.size(); ++i) r.channels[i].rate_dps = std::move(c.rates[i]);
-  }
-  for (ChunkResult& c : chunks) {
-    if (chunks.size() == 1) break;
-    r.line.insert(r.line.end(), c.line.begin(), c.line.end());
-    if (r.time_s) r.time_s->insert(r.time_s->end(), c.time.begin(), c.time.end());
-    for (std::size_t i = 0; i < r.channels.size(); ++i)
-      r.channels[i].rate_dps.insert(r.channels[i].rate_dps.end(), c.rates[i].begin(), c.rates[i].end());
-    std::vector<double>().swap(c.time);
-    std::vector<std::vector<double>>().swap(c.rates);
-  }
+  if (r.time_s) r.time_s->resize(total);
+  for (auto& ch : r.channels) ch.rate_dps.resize(total);
+  if (o.line_numbers) r.line.resize(total);
   result.lines_read = static_cast<std::size_t>(first_line.back() + chunks.back().lines);
 
   RangeCollector malformed(name, "", FindingKind::kMalformedLine, Severity::kError, kMaxListedRanges);
