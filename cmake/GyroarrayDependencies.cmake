@@ -35,7 +35,8 @@ gyroarray_require(HDF5_FOUND "HDF5 with its C++ API" libhdf5-dev)
 # section 9). The static archive brings only the objects used, none of them curl's.
 # Shared objects (the Python module) keep libhdf5.so: the archives are not built -fPIC.
 # gyroarray_hdf5 picks per consuming target: $<TARGET_PROPERTY:TYPE> in a link interface
-# is the type of the target being linked.
+# is the type of the target being linked. Everything that calls HDF5 links gyroarray_hdf5,
+# never HDF5::HDF5, so that no process holds both copies.
 option(GYROARRAY_HDF5_STATIC "Link executables with the static HDF5 archives" ON)
 add_library(gyroarray_hdf5 INTERFACE)
 set(_gyroarray_hdf5_link HDF5::HDF5)
@@ -55,6 +56,7 @@ if(GYROARRAY_HDF5_STATIC)
         "$<IF:$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>,${_gyroarray_hdf5_static},HDF5::HDF5>")
     target_include_directories(gyroarray_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
     target_compile_definitions(gyroarray_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+    set(GYROARRAY_HDF5_LINKS_STATIC TRUE)  # tests/CMakeLists.txt checks it holds
   else()
     message(STATUS "gyroarray: HDF5's static archives (or libsz, zlib) not found: "
                    "executables link libhdf5.so")

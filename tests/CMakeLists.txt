@@ -85,6 +85,16 @@ if(GYROARRAY_INSTALL AND TARGET gyroarray)
   set_tests_properties(downstream_install PROPERTIES LABELS install TIMEOUT 600)
 endif()
 
+# One HDF5 per process: executables link the static archives (GYROARRAY_HDF5_STATIC), and
+# none may load libhdf5.so as well (the two copies' global state would mix; it crashed a
+# clang build of io_tests that linked HDF5::HDF5 beside gyroarray::io).
+if(GYROARRAY_HDF5_LINKS_STATIC AND TARGET gyroarray AND TARGET io_tests AND TARGET recorded_tests)
+  add_test(NAME hdf5_linked_once
+           COMMAND bash -c "for exe in \"$@\"; do readelf -d \"$exe\" | grep -F libhdf5 && { echo \"$exe needs libhdf5.so\"; exit 1; }; done; exit 0"
+                   hdf5_linked_once $<TARGET_FILE:gyroarray> $<TARGET_FILE:io_tests> $<TARGET_FILE:recorded_tests>)
+  set_tests_properties(hdf5_linked_once PROPERTIES LABELS fast)
+endif()
+
 # Command-line cases: exit codes and messages in the user's words (tests/cli/cli_cases.sh).
 if(TARGET gyroarray)
   add_test(NAME cli_cases COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_cases.sh $<TARGET_FILE:gyroarray>

@@ -1,7 +1,7 @@
 gyroarray_add_tests(recorded_tests
   SOURCES check_test.cpp sync_test.cpp characterize_test.cpp fuse_test.cpp real_data_test.cpp
           fuse_kalman_test.cpp parity_test.cpp
-  DEPS gyroarray::io HDF5::HDF5 fmt::fmt)
+  DEPS gyroarray::io gyroarray_hdf5 fmt::fmt)
 # The command-line reproducers of issue 16 (exit codes, messages, no outputs left behind).
 if(TARGET gyroarray)
   add_test(NAME recorded_cli_hostile
