@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <memory>
 #if defined(__linux__)
@@ -74,18 +75,69 @@ long double sum_second_diff_sq(const double* x, std::size_t T, std::size_t m, st
 // m reads the windows x[k + m .. ] and x[k + 2m .. ]; for octave m these are the same
 // windows k + 2^j, so each is fetched from memory once per chunk instead of once per m.
 // Per (chunk, m) the arithmetic is that of sum_second_diff_sq with stride 1.
+// Four full chunks (kChunk terms) of four m at the same k, in one loop: four independent
+// accumulator chains instead of one, so the adds no longer wait on each other. Per m the
+// arithmetic and its order are chunk_second_diff_sq's (kLanes lanes, then the lanes
+// added in order), so each result is the same to the last bit. Written with a GCC vector
+// type: left to itself the compiler shuffled the four lane arrays (1.5x slower).
+typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
+static_assert(sizeof(Lanes) == kLanes * sizeof(double), "one Lanes value is the kLanes lanes");
+__attribute__((always_inline)) inline void chunk_second_diff_sq_4(const double* a, const double* const* b,
+                                                                 const double* const* c, long double* sums) {
+  constexpr std::size_t kGroup = 4;
+  static_assert(kChunk % kLanes == 0, "full chunks have no scalar tail");
+  Lanes acc[kGroup] = {};
+  for (std::size_t i = 0; i < kChunk; i += kLanes) {
+    Lanes av, bv, cv;  // loaded by memcpy: no alignment assumed
+    std::memcpy(&av, a + i, sizeof av);
+    for (std::size_t g = 0; g < kGroup; ++g) {
+      std::memcpy(&bv, b[g] + i, sizeof bv);
+      std::memcpy(&cv, c[g] + i, sizeof cv);
+      const Lanes d = (cv - 2.0 * bv) + av;
+      acc[g] += d * d;
+    }
+  }
+  for (std::size_t g = 0; g < kGroup; ++g) {
+    double sum = 0.0;
+    for (std::size_t l = 0; l < kLanes; ++l) sum += acc[g][l];
+    sums[g] = static_cast<long double>(sum) + static_cast<long double>(0.0);
+  }
+}
+
 GYROARRAY_CLONES
 void sum_second_diff_sq_multi(const double* x, const std::vector<std::size_t>& ms,
                               const std::vector<std::size_t>& terms, std::vector<long double>& out) {
   out.assign(ms.size(), 0.0L);
   std::size_t tmax = 0;
   for (std::size_t t : terms) tmax = std::max(tmax, t);
+  std::vector<std::size_t> full;  // the m whose chunk at this base is full
   for (std::size_t base = 0; base < tmax; base += kChunk) {
+    full.clear();
     for (std::size_t q = 0; q < ms.size(); ++q) {
       if (base >= terms[q]) continue;
       const std::size_t m = ms[q];
       const std::size_t nt = std::min(kChunk, terms[q] - base);
+      if (nt == kChunk) {
+        full.push_back(q);
+        continue;
+      }
       out[q] += chunk_second_diff_sq(x + base, x + base + m, x + base + 2 * m, nt);
+    }
+    std::size_t f = 0;
+    for (; f + 4 <= full.size(); f += 4) {
+      const double* b[4];
+      const double* c[4];
+      for (std::size_t g = 0; g < 4; ++g) {
+        b[g] = x + base + ms[full[f + g]];
+        c[g] = x + base + 2 * ms[full[f + g]];
+      }
+      long double sums[4];
+      chunk_second_diff_sq_4(x + base, b, c, sums);
+      for (std::size_t g = 0; g < 4; ++g) out[full[f + g]] += sums[g];
+    }
+    for (; f < full.size(); ++f) {
+      const std::size_t m = ms[full[f]];
+      out[full[f]] += chunk_second_diff_sq(x + base, x + base + m, x + base + 2 * m, kChunk);
     }
   }
 }

@@ -230,6 +230,33 @@ TEST_CASE("allan: bad input is rejected with a clear error", "[sim][allan]") {
                   InvalidInput);
 }
 
+TEST_CASE("allan: all octaves in one pass (four m per loop) give the bits of each tau alone",
+          "[sim][allan]") {
+  // The overlapping sums of all octaves are formed together, four m at a time over full
+  // chunks of 4096 terms; a tau asked for alone takes the one-m loop. Each deviation must
+  // be the same to the last bit, at every length around the chunk edges.
+  std::uint64_t state = 777;
+  auto next = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+  };
+  for (std::size_t n : {std::size_t{4096 * 5 + 3}, std::size_t{65537}, std::size_t{200000}}) {
+    std::vector<double> y(n);
+    for (double& v : y) v = next();
+    const AllanResult all = allan_deviation(y, 100.0);
+    REQUIRE(all.points.size() >= 8);
+    for (const AllanPoint& p : all.points) {
+      AllanOptions one;
+      one.tau_s.push_back(p.tau_s);
+      const AllanResult alone = allan_deviation(y, 100.0, one);
+      REQUIRE(alone.points.size() == 1);
+      INFO("n " << n << " m " << p.m);
+      CHECK(alone.points[0].m == p.m);
+      CHECK(alone.points[0].variance == p.variance);
+    }
+  }
+}
+
 TEST_CASE("allan: the angle formed over the consumed samples gives the same bits",
           "[sim][allan]") {
   // A vector with a spare slot (as io's readers leave one) takes the in-place path; the
