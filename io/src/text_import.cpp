@@ -6,6 +6,7 @@
 #include <fast_float/fast_float.h>
 #include <fmt/format.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -481,7 +482,8 @@ int runnable_now() {
 
 /// The automatic thread count: OpenMP's, less the cores other processes keep busy, at
 /// least 1. A core is busy when both counts agree: the tasks runnable now other than this
-/// one (a snapshot, which a momentary shell or kernel worker inflates) and the 1-minute
+/// one (the fewest of up to three snapshots 1 ms apart, as one snapshot is inflated by a
+/// momentary shell or kernel worker) and the 1-minute
 /// load average (which remembers the last minute, and so counts the previous run of a
 /// sequential job, a benchmark or a script reading file after file). Either alone where
 /// the other is not to be had.
@@ -490,7 +492,13 @@ int idle_threads() {
   double load[1] = {0.0};
   const bool have_load = ::getloadavg(load, 1) == 1;
   const int averaged = have_load ? static_cast<int>(std::floor(load[0])) : 0;
-  const int running = runnable_now();
+  // The fewest of three looks 1 ms apart: a kernel worker (the VM handing freed memory
+  // back after the previous command, say) is runnable for a moment, another job all along.
+  int running = runnable_now();
+  for (int look = 1; look < 3 && running > 1; ++look) {
+    ::usleep(1000);
+    running = std::min(running, runnable_now());
+  }
   int busy = 0;
   if (running >= 1) busy = have_load ? std::min(running - 1, averaged) : running - 1;
   else if (have_load) busy = averaged;
@@ -610,8 +618,9 @@ Imported parse_text(std::string_view bytes, const std::string& name, const Impor
   // The data lines in chunks parsed independently (in parallel for large files), then
   // joined in order: the result does not depend on the number of threads.
   const std::size_t body = bytes.size() - pre.body;
-  const int threads = o.threads > 0 ? o.threads : idle_threads();
-  const std::size_t parts = body < (std::size_t{4} << 20) || threads <= 1
+  constexpr std::size_t kParallelBytes = std::size_t{4} << 20;  // smaller: one pass, one thread
+  const int threads = o.threads > 0 ? o.threads : body < kParallelBytes ? 1 : idle_threads();
+  const std::size_t parts = body < kParallelBytes || threads <= 1
                                 ? 1
                                 : std::min<std::size_t>(static_cast<std::size_t>(threads) * 4, 256);
   const std::vector<std::size_t> starts = chunk_starts(bytes, pre.body, bytes.size(), parts);
