@@ -79,7 +79,7 @@ long double sum_second_diff_sq(const double* x, std::size_t T, std::size_t m, st
 // accumulator chains instead of one, so the adds no longer wait on each other. Per m the
 // arithmetic and its order are chunk_second_diff_sq's (kLanes lanes, then the lanes
 // added in order), so each result is the same to the last bit. Written with a GCC vector
-// type: left to itself the compiler shuffled the four lane arrays (1.5x slower).
+// type: left to itself the compiler shuffled the four lane arrays (1.4x slower).
 typedef double Lanes __attribute__((vector_size(kLanes * sizeof(double))));
 static_assert(sizeof(Lanes) == kLanes * sizeof(double), "one Lanes value is the kLanes lanes");
 __attribute__((always_inline)) inline void chunk_second_diff_sq_4(const double* a, const double* const* b,
