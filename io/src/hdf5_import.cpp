@@ -455,7 +455,7 @@ Imported import_table(const std::string& path, const ImportOptions& o, bool matl
   std::size_t src_done = 0;
   std::size_t dst_done = 0;
   std::function<bool()> prepare;
-  if (!ec && file_bytes >= 4 * kStep && file_bytes / 2 < memory_ceiling_bytes()) {
+  if (!ec && file_bytes >= 4 * kStep && file_bytes < memory_ceiling_bytes()) {  // room: file_bytes
     prepare = [&]() {
       if (!mapped) {
         try {  // a failure here only ends the preparation: the read reports it

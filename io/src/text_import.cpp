@@ -630,13 +630,18 @@ Imported parse_text(std::string_view bytes, const std::string& name, const Impor
 #pragma omp parallel for schedule(static) num_threads(team) if (nchunks > 1)
   for (std::size_t c = 0; c < nchunks; ++c) scans[c] = scan_chunk(bytes.data() + starts[c], starts[c + 1] - starts[c]);
   // Each chunk's samples go to their own part of the recording's vectors, sized by the
-  // chunk's lines (one more for a last line without its line end): no per-chunk buffers
-  // and no join. Parts left short (blank, comment or bad lines) are closed up after.
+  // chunk's lines (one more for a last line without its line end), and never more than
+  // half its bytes (a data line holds a character and its line end): no per-chunk
+  // buffers and no join. Parts left short (blank, comment or bad lines) are closed up
+  // after.
   std::vector<std::int64_t> first_line(nchunks, pre.line_no);
   std::vector<std::size_t> offset(nchunks + 1, 0);
+  std::size_t body_lines = 1;  // counting a last line without its line end
   for (std::size_t c = 0; c < nchunks; ++c) {
+    body_lines += scans[c].newlines;
     if (c > 0) first_line[c] = first_line[c - 1] + static_cast<std::int64_t>(scans[c - 1].newlines);
-    offset[c + 1] = offset[c] + scans[c].newlines + 1;
+    const std::size_t bytes_c = starts[c + 1] - starts[c];
+    offset[c + 1] = offset[c] + std::min(scans[c].newlines + 1, bytes_c / 2 + 1);
   }
   const std::size_t room = offset[nchunks];
   Recording& r = result.recording;
@@ -648,7 +653,7 @@ Imported parse_text(std::string_view bytes, const std::string& name, const Impor
     if (memory > static_cast<long double>(memory_ceiling_bytes()))
       throw InvalidInput(fmt::format("{}: {} lines would need {:.3g} GB of memory to import, more than half of "
                                      "this machine's ({:.3g} GB)",
-                                     name, room - nchunks, static_cast<double>(memory) / 1e9,
+                                     name, body_lines, static_cast<double>(memory) / 1e9,
                                      static_cast<double>(memory_ceiling_bytes()) / 1e9));
   }
   auto prepare = [&](std::vector<double>& v) {

@@ -829,6 +829,38 @@ TEST_CASE("import: a column of numbers reads the same whether a line takes the o
   CHECK(split.findings[0].kind == FindingKind::kFieldCount);
 }
 
+TEST_CASE("import: the shortest data lines fill each chunk's part exactly, in any thread count",
+          "[io][import][determinism]") {
+  // Each chunk's part of the recording holds at most min(its lines, half its bytes) + 1
+  // samples; one-digit lines ("7\n") reach that bound, blank ones leave parts short.
+  std::string text;
+  std::vector<double> want;
+  for (int k = 0; k < 3000000; ++k) {
+    if (k % 100000 == 50) {
+      text += "\n\n";
+      continue;
+    }
+    const int digit = (k * 7) % 10;
+    text += static_cast<char>('0' + digit);
+    text += '\n';
+    want.push_back(digit);
+  }
+  text += "3";  // the last line without its line end
+  want.push_back(3);
+  REQUIRE(text.size() > (std::size_t{4} << 20));  // above the parallel threshold
+  for (int threads : {1, 2, 3, 8}) {
+    INFO("threads " << threads);
+    ImportOptions o;
+    o.threads = threads;
+    o.header = HeaderMode::kAbsent;
+    const Imported got = import_text(text, "digits.txt", o);
+    const std::vector<double>& v = got.recording.channels.at(0).rate_dps;
+    REQUIRE(v.size() == want.size());
+    CHECK(std::equal(v.begin(), v.end(), want.begin()));  // (a whole-vector CHECK would print 3e6 values)
+    CHECK(got.findings.empty());
+  }
+}
+
 TEST_CASE("import: text parsed in 1, 2, 3 or 8 threads gives the same recording and findings",
           "[io][import][determinism]") {
   // About 6 MB (above the parallel threshold), with bad lines of both kinds spread across
