@@ -145,7 +145,18 @@ void fuse_block(std::size_t nout, int n, int d, const double* __restrict F,
   }
 }
 
-// [k][row] -> [row][k] (row stride ystride), blocked for the cache.
+// Samples at or beyond the clipping edge: an exact count, vectorised in the clones (the
+// baseline build left this loop scalar, 8 % of the benchmark pipeline).
+GYROARRAY_CLONES
+std::uint64_t count_at_edge(const double* x, std::size_t count, double edge) {
+  std::uint64_t clipped = 0;
+  for (std::size_t k = 0; k < count; ++k) clipped += std::abs(x[k]) >= edge ? 1U : 0U;
+  return clipped;
+}
+
+// [k][row] -> [row][k] (row stride ystride), blocked for the cache; cloned so that the
+// strided loads can be vector gathers.
+GYROARRAY_CLONES
 void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::size_t ystride) {
   constexpr std::size_t kTile = 64;
   const auto un = static_cast<std::size_t>(n);
@@ -613,9 +624,7 @@ class MonteCarlo::Trial {
              ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x);
     // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
     const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
-    std::uint64_t clipped = 0;
-    for (std::size_t k = 0; k < nb * static_cast<std::size_t>(n); ++k) clipped += std::abs(x[k]) >= edge;
-    stats_.saturated += clipped;
+    stats_.saturated += count_at_edge(x, nb * static_cast<std::size_t>(n), edge);
     // 4b. Output faults (stuck, dropout) on the quantized samples.
     if (mc_.faults_ && mc_.faults_->has_output_faults()) mc_.faults_->apply_outputs(ws.fault_state, e0, nb, n, x);
     if (raw_) {  // the raw outputs of this trial (output faults included), with the true rate
