@@ -156,12 +156,12 @@ std::uint64_t count_at_edge(const double* x, std::size_t count, double edge) {
 }
 
 // [k][row] -> [row][k] (row stride ystride): 8 x 8 tiles transposed in registers (three
-// rounds of pairwise shuffles), the rest element by element. Only data movement: the
+// rounds of pairwise shuffles, __builtin_shufflevector: GCC 12 and clang), the rest
+// element by element. Only data movement: the
 // values are the same bits.
 GYROARRAY_CLONES
 void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::size_t ystride) {
   typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
-  typedef long long I8 __attribute__((vector_size(8 * sizeof(long long))));
   const auto un = static_cast<std::size_t>(n);
   std::size_t k0 = 0;
   for (; k0 + 8 <= nout; k0 += 8) {
@@ -170,18 +170,18 @@ void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::
       V8 a[8], t[8], u[8], v[8];
       for (std::size_t i = 0; i < 8; ++i) std::memcpy(&a[i], yem + (k0 + i) * un + r0, sizeof(V8));
       for (std::size_t p = 0; p < 8; p += 2) {  // pairs of epochs: even and odd rows
-        t[p] = __builtin_shuffle(a[p], a[p + 1], I8{0, 8, 2, 10, 4, 12, 6, 14});
-        t[p + 1] = __builtin_shuffle(a[p], a[p + 1], I8{1, 9, 3, 11, 5, 13, 7, 15});
+        t[p] = __builtin_shufflevector(a[p], a[p + 1], 0, 8, 2, 10, 4, 12, 6, 14);
+        t[p + 1] = __builtin_shufflevector(a[p], a[p + 1], 1, 9, 3, 11, 5, 13, 7, 15);
       }
       for (std::size_t p : {std::size_t{0}, std::size_t{1}, std::size_t{4}, std::size_t{5}}) {  // fours
-        u[p] = __builtin_shuffle(t[p], t[p + 2], I8{0, 1, 8, 9, 4, 5, 12, 13});
-        u[p + 2] = __builtin_shuffle(t[p], t[p + 2], I8{2, 3, 10, 11, 6, 7, 14, 15});
+        u[p] = __builtin_shufflevector(t[p], t[p + 2], 0, 1, 8, 9, 4, 5, 12, 13);
+        u[p + 2] = __builtin_shufflevector(t[p], t[p + 2], 2, 3, 10, 11, 6, 7, 14, 15);
       }
       // u[p] (p < 4) holds row r0 + p of epochs 0-3, then row r0 + p + 4 of the same epochs;
       // u[p + 4] the same of epochs 4-7. So v[c] is row r0 + c of epochs k0 .. k0 + 7.
       for (std::size_t p = 0; p < 4; ++p) {
-        v[p] = __builtin_shuffle(u[p], u[p + 4], I8{0, 1, 2, 3, 8, 9, 10, 11});
-        v[p + 4] = __builtin_shuffle(u[p], u[p + 4], I8{4, 5, 6, 7, 12, 13, 14, 15});
+        v[p] = __builtin_shufflevector(u[p], u[p + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+        v[p + 4] = __builtin_shufflevector(u[p], u[p + 4], 4, 5, 6, 7, 12, 13, 14, 15);
       }
       for (std::size_t c = 0; c < 8; ++c) std::memcpy(y + (r0 + c) * ystride + k0, &v[c], sizeof(V8));
     }
