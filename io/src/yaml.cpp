@@ -501,7 +501,13 @@ void set_path(YAML::Node cur, const std::string& rest, const YAML::Node& value,
   if (!rest.empty() && rest[0] == '[') {
     const std::size_t close = rest.find(']');
     if (close == std::string::npos) throw YamlError(file, 0, 0, full, "malformed list index");
-    const std::size_t index = std::stoul(rest.substr(1, close - 1));
+    // The index: digits only (std::stoul threw std::invalid_argument on "[x]", found by
+    // fuzz_study_load, and took "[ 1]" or "[1x]").
+    const std::string digits = rest.substr(1, close - 1);
+    if (digits.empty() || digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      throw YamlError(file, 0, 0, full, "malformed list index [" + digits + "]: expected [N], N = 0, 1, ...");
+    const std::size_t index = std::stoul(digits);
     if (!cur.IsSequence() || index >= cur.size())
       throw YamlError(file, 0, 0, full, "no list element " + rest.substr(0, close + 1) + " to set");
     std::string after = rest.substr(close + 1);
