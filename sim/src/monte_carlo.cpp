@@ -29,7 +29,16 @@ namespace gyroarray::sim {
 
 namespace {
 constexpr std::size_t kBlockEpochs = 256;  // epochs per processing block
+// Row stride of the processed rows y[row][out]: one cache line more than a block, so the
+// rows do not start 2 KB apart. At a stride of 2 KB the eight rows of a transpose tile
+// and of the fusion's row loop fall into the same few L1 sets and evict each other
+// (BM_Pipeline/1 3.53 -> 3.23 ns per sample with the extra line; only the layout moves).
+constexpr std::size_t kYStride = kBlockEpochs + 8;
 constexpr double kRoundMagic = 6755399441055744.0;   // 1.5 * 2^52: (v + M) - M rounds v
+
+// Rows rounded up to whole 16-lane groups: the leading dimension of the interleaved
+// normals and the lane count of the composing kernel (below).
+std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 * 16; }
 
 // m = H w + errors, then saturation and quantization per axis, epoch by epoch with the
 // vector lanes across rows: the normals are interleaved ([epoch][row], leading dimension
@@ -37,21 +46,31 @@ constexpr double kRoundMagic = 6755399441055744.0;   // 1.5 * 2^52: (v + M) - M 
 // Each value goes through the same operations in the same order whatever the lanes, so
 // every clone gives the same bits. kExtra: x already holds white noise (+ motion) to
 // add, instead of sigma * zw.
+// Without kExtra every epoch computes ld lanes (ld a multiple of 16) into the scratch row
+// xs: whole vectors, no scalar tail (the tail of 6 rows in 30 took 44 % of this kernel).
+// The per-row arrays hold ld entries, zero beyond row n. The row then goes to x in whole
+// 8-value moves, the last one ending at row n (it overlaps the one before: the same
+// values), so no store leaves the epoch's own rows. (Letting the padding lanes run on
+// into the next epoch's rows, to be overwritten by it, is wrong: GCC may reorder stores
+// of different epochs.)
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
 __attribute__((always_inline)) inline void compose_rows_impl(
     std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
     const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
     const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
     double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
-    double* __restrict x) {
+    double* __restrict x, double* __restrict xs) {
+  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
   const auto un = static_cast<std::size_t>(n);
+  const bool padded = !kExtra && un >= 8;
+  const std::size_t lanes = padded ? ld : un;
   for (std::size_t j = 0; j < nb; ++j) {
     // Buffers of terms not in this kernel may be empty (null): no pointer into them.
-    double* __restrict xj = x + j * un;
+    double* __restrict xj = padded ? xs : x + j * un;
     const float* __restrict zwj = kExtra ? nullptr : zw + j * ld;
     const float* __restrict zkj = kWalk ? zk + j * ld : nullptr;
     const float* __restrict zgj = kGm ? zg + j * ld : nullptr;
-    for (std::size_t r = 0; r < un; ++r) {
+    for (std::size_t r = 0; r < lanes; ++r) {
       double v = bias_on[r];
       if constexpr (kExtra) {
         v += xj[r];
@@ -77,6 +96,12 @@ __attribute__((always_inline)) inline void compose_rows_impl(
       }
       xj[r] = v;
     }
+    if (padded) {
+      double* __restrict xo = x + j * un;
+      std::size_t r = 0;
+      for (; r + 8 <= un; r += 8) std::memcpy(xo + r, xs + r, sizeof(V8));
+      if (r < un) std::memcpy(xo + un - 8, xs + un - 8, sizeof(V8));
+    }
   }
 }
 
@@ -85,9 +110,9 @@ __attribute__((always_inline)) inline void compose_rows_impl(
                              const double* sig_w, const float* zk, const double* step_k,    \
                              const float* zg, const double* phi, const double* drive,       \
                              double* walk, double* gm, const double* bias_on, double fs,    \
-                             double q, double inv_q, double* x) {                           \
+                             double q, double inv_q, double* x, double* xs) {               \
     compose_rows_impl<EXTRA, WALK, GM, Q>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, \
-                                          walk, gm, bias_on, fs, q, inv_q, x);              \
+                                          walk, gm, bias_on, fs, q, inv_q, x, xs);          \
   }
 // The benchmark's combination (white + walk, rounding) gets its own vectorised clones;
 // every other combination uses the generic instantiations below.
@@ -98,16 +123,16 @@ GYROARRAY_COMPOSE_ROWS(compose_rows_white_round, false, false, false, 1)
 using ComposeRowsFn = void (*)(std::size_t, int, std::size_t, const float*, const double*,
                                const float*, const double*, const float*, const double*,
                                const double*, double*, double*, const double*, double, double,
-                               double, double*);
+                               double, double*, double*);
 
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
 void compose_rows_generic(std::size_t nb, int n, std::size_t ld, const float* zw,
                           const double* sig_w, const float* zk, const double* step_k,
                           const float* zg, const double* phi, const double* drive, double* walk,
                           double* gm, const double* bias_on, double fs, double q, double inv_q,
-                          double* x) {
+                          double* x, double* xs) {
   compose_rows_impl<kExtra, kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive,
-                                            walk, gm, bias_on, fs, q, inv_q, x);
+                                            walk, gm, bias_on, fs, q, inv_q, x, xs);
 }
 
 template <bool kExtra, bool kWalk, bool kGm>
@@ -156,17 +181,18 @@ std::uint64_t count_at_edge(const double* x, std::size_t count, double edge) {
 }
 
 // [k][row] -> [row][k] (row stride ystride): 8 x 8 tiles transposed in registers (three
-// rounds of pairwise shuffles, __builtin_shufflevector: GCC 12 and clang), the rest
-// element by element. Only data movement: the
-// values are the same bits.
+// rounds of pairwise shuffles, __builtin_shufflevector: GCC 12 and clang). The last
+// rows (n % 8 of them) go through a tile too: it reads 8 values per epoch, past the
+// epoch's rows into the next epoch's (yem has 8 values of slack after nout * n), and
+// stores only the rows that exist. Only data movement: the values are the same bits.
 GYROARRAY_CLONES
 void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::size_t ystride) {
   typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
   const auto un = static_cast<std::size_t>(n);
   std::size_t k0 = 0;
   for (; k0 + 8 <= nout; k0 += 8) {
-    std::size_t r0 = 0;
-    for (; r0 + 8 <= un; r0 += 8) {
+    for (std::size_t r0 = 0; r0 < un; r0 += 8) {
+      const std::size_t rows = std::min<std::size_t>(8, un - r0);
       V8 a[8], t[8], u[8], v[8];
       for (std::size_t i = 0; i < 8; ++i) std::memcpy(&a[i], yem + (k0 + i) * un + r0, sizeof(V8));
       for (std::size_t p = 0; p < 8; p += 2) {  // pairs of epochs: even and odd rows
@@ -183,10 +209,12 @@ void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::
         v[p] = __builtin_shufflevector(u[p], u[p + 4], 0, 1, 2, 3, 8, 9, 10, 11);
         v[p + 4] = __builtin_shufflevector(u[p], u[p + 4], 4, 5, 6, 7, 12, 13, 14, 15);
       }
-      for (std::size_t c = 0; c < 8; ++c) std::memcpy(y + (r0 + c) * ystride + k0, &v[c], sizeof(V8));
+      if (rows == 8) {  // a constant count keeps v in registers
+        for (std::size_t c = 0; c < 8; ++c) std::memcpy(y + (r0 + c) * ystride + k0, &v[c], sizeof(V8));
+      } else {
+        for (std::size_t c = 0; c < rows; ++c) std::memcpy(y + (r0 + c) * ystride + k0, &v[c], sizeof(V8));
+      }
     }
-    for (; r0 < un; ++r0)
-      for (std::size_t i = 0; i < 8; ++i) y[r0 * ystride + k0 + i] = yem[(k0 + i) * un + r0];
   }
   for (; k0 < nout; ++k0)
     for (std::size_t r = 0; r < un; ++r) y[r * ystride + k0] = yem[k0 * un + r];
@@ -330,7 +358,8 @@ struct MonteCarlo::Workspace {
   std::vector<double> w_out;             // [out][axis] true rate at output epochs
   std::vector<std::int64_t> out_epoch;
   // per-trial state
-  std::vector<double> bias_on, walk, gm, phi, drive, walk_step;
+  std::vector<double> bias_on, walk, gm, phi, drive, walk_step;  // ld entries (zero padded)
+  std::vector<double> xs;                // [ld] scratch row of the composing kernel
   Eigen::MatrixXd H_true;
   detail::FusionEngine::Runner fusion;   // filter path and data-sheet series
   detail::FaultInjector::TrialState fault_state;  // faults (sim/faults.hpp)
@@ -356,6 +385,7 @@ MonteCarlo::MonteCarlo(const geometry::SensorArray& array, SimOptions options)
   sigma_.resize(rows_);
   for (int r = 0; r < rows_; ++r) sigma_[r] = std::sqrt(var(r));
   sigma_indep_ = sigma_;
+  sigma_indep_.resize(padded_rows(rows_), 0.0);  // zero beyond the rows: padding lanes
   sigma_common_.assign(rows_, 0.0);
 
   geometry::SensorArray effective = array;
@@ -471,7 +501,7 @@ class MonteCarlo::Trial {
         has_common_(o_.common_mode_rho > 0.0), has_chol_(mc.chol_.size() > 0),
         // Input faults are added to x before composing, so they need the path that reads x.
         epoch_major_(has_chol_ || has_common_ || has_motion_ || mc.faults_),
-        ld_((static_cast<std::size_t>(n_) + 15) / 16 * 16), angle_(static_cast<std::size_t>(d_), 0.0) {
+        ld_(padded_rows(n_)), angle_(static_cast<std::size_t>(d_), 0.0) {
     draw_per_trial();
     start();
   }
@@ -505,12 +535,13 @@ class MonteCarlo::Trial {
   void draw_per_trial() {
     const int n = n_, d = d_;
     Workspace& ws = ws_;
-    ws.bias_on.assign(n, 0.0);
-    ws.walk.assign(n, 0.0);
-    ws.gm.assign(n, 0.0);
-    ws.phi.assign(n, 0.0);
-    ws.drive.assign(n, 0.0);
-    ws.walk_step.assign(n, 0.0);
+    // ld_ entries, zero beyond row n: the composing kernel runs whole vectors (above).
+    ws.bias_on.assign(ld_, 0.0);
+    ws.walk.assign(ld_, 0.0);
+    ws.gm.assign(ld_, 0.0);
+    ws.phi.assign(ld_, 0.0);
+    ws.drive.assign(ld_, 0.0);
+    ws.walk_step.assign(ld_, 0.0);
     ws.H_true = mc_.H_;
     float z8[8];
     for (int r = 0; r < n; ++r) {
@@ -548,6 +579,7 @@ class MonteCarlo::Trial {
     compose_ = pick_compose(epoch_major_, has_walk_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
     ws.z.resize(kB);
     ws.x.resize(kB * n);
+    ws.xs.resize(ld_);  // the composing kernel's scratch row
     // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
     ws.zw.resize(kB * ld_);
     if (has_walk_) ws.zk.resize(kB * ld_);
@@ -556,8 +588,8 @@ class MonteCarlo::Trial {
     ws.zc.resize(has_chol_ ? kB * n : 0);
     if (!ws.remover) ws.remover.emplace(n, o_.bias_removal(), ws.bias_on.data());
     ws.remover->reset(ws.bias_on.data());
-    ws.y.resize(kB * n);
-    ws.yem.resize(kB * n);
+    ws.y.resize(kYStride * n);
+    ws.yem.resize(kB * n + 8);  // slack: the transpose's last tile reads 8 rows
     ws.fused.resize(kB * d);
     ws.w_out.resize(kB * d);
     ws.out_epoch.resize(kB);
@@ -646,7 +678,7 @@ class MonteCarlo::Trial {
     // 4. m = H w + errors, then saturation and quantization per axis.
     compose_(nb, n, ld_, ws.zw.data(), mc_.sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
              ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
-             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x);
+             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x, ws.xs.data());
     // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
     const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
     stats_.saturated += count_at_edge(x, nb * static_cast<std::size_t>(n), edge);
@@ -669,7 +701,7 @@ class MonteCarlo::Trial {
     const int n = n_, d = d_;
     Workspace& ws = ws_;
     // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out].
-    const std::size_t ystride = kB;
+    const std::size_t ystride = kYStride;
     const std::size_t nout = ws.remover->process(ws.x.data(), nb, ws.yem.data(), ws.out_epoch.data());
     transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
     if (nout == 0) return;
@@ -704,7 +736,7 @@ class MonteCarlo::Trial {
   void accumulate(std::size_t nout) {
     const int n = n_, d = d_;
     const Workspace& ws = ws_;
-    const std::size_t ystride = kB;
+    const std::size_t ystride = kYStride;
     for (int r = 0; r < n; ++r) stats_.channels[r].add_block(&ws.y[r * ystride], nout);
     for (int i = 0; i < d; ++i) stats_.fused[i].add_block(&ws.fused[i * kB], nout);
     if (!stats_.channel_histograms.empty()) {

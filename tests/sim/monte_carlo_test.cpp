@@ -273,6 +273,39 @@ TEST_CASE("monte_carlo: 1, 2 and 8 threads give bit-identical results; different
   CHECK_THROWS_AS(c.merge(mc.run(3, 4)), InvalidInput);
 }
 
+TEST_CASE("monte_carlo: the interleaved path (whole vectors over padded rows) and the "
+          "epoch-major path give the same bits for every row count",
+          "[sim][monte_carlo][determinism]") {
+  // A constant zero body rate sends the noise through the epoch-major path (normals per
+  // row, motion added, n lanes); static uses the interleaved one (ld lanes, the row
+  // copied back in 8-value moves). The arithmetic per value is the same, so every row
+  // count must give the same bits: 3 and 6 rows (fewer than 8: n lanes), 9, 12, 30
+  // and 33 (a last move overlapping the one before). A move that ran past its epoch's
+  // rows zeroed whole epochs (std 0.041 -> 0.030 for 3 rows) when this was written.
+  for (int k : {1, 2, 3, 4, 10, 11}) {
+    CAPTURE(k);
+    const geometry::SensorArray array = triads(k, 0.04);
+    SimOptions o;
+    o.duration_s = 6.0;
+    o.trials = 3;
+    o.errors.bias_walk_dps_rt_s = 1e-3;
+    o.errors.gm_sigma_dps = 0.01;
+    o.errors.bias_sigma_dps = 0.1;
+    o.bias_method = BiasMethod::kMovingAverageCausal;
+    o.window = 21;
+    const SimSummary still = simulate(array, o);
+    o.motion.kind = MotionKind::kConstant;
+    o.motion.rate_dps = Eigen::Vector3d::Zero();
+    const SimSummary zero_rate = simulate(array, o);
+    CHECK(identical(still, zero_rate));
+    o.quantization = Quantization::kTruncate;
+    const SimSummary truncated = simulate(array, o);
+    o.motion.kind = MotionKind::kStatic;
+    CHECK(identical(truncated, simulate(array, o)));
+    CHECK_FALSE(identical(still, truncated));
+  }
+}
+
 TEST_CASE("monte_carlo: fused error is unbiased under sinusoidal motion with a perfect "
           "array, and the angle walk matches the ARW prediction (2.11)",
           "[sim][monte_carlo][motion]") {
