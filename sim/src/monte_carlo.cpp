@@ -40,43 +40,124 @@ constexpr double kRoundMagic = 6755399441055744.0;   // 1.5 * 2^52: (v + M) - M 
 // normals and the lane count of the composing kernel (below).
 std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 * 16; }
 
-// m = H w + errors, then saturation and quantization per axis, epoch by epoch with the
-// vector lanes across rows: the normals are interleaved ([epoch][row], leading dimension
-// ld, sim/random.hpp fill_normals_interleaved) and x is written epoch-major [epoch][row].
-// Each value goes through the same operations in the same order whatever the lanes, so
-// every clone gives the same bits. kExtra: x already holds white noise (+ motion) to
-// add, instead of sigma * zw.
-// Without kExtra every epoch computes ld lanes (ld a multiple of 16) into the scratch row
-// xs: whole vectors, no scalar tail (the tail of 6 rows in 30 took 44 % of this kernel).
-// The per-row arrays hold ld entries, zero beyond row n. The row then goes to x in whole
-// 8-value moves, the last one ending at row n (it overlaps the one before: the same
-// values), so no store leaves the epoch's own rows. (Letting the padding lanes run on
-// into the next epoch's rows, to be overwritten by it, is wrong: GCC may reorder stores
-// of different epochs.)
+// m = H w + errors, then saturation and quantization per axis. The normals are
+// interleaved ([epoch][row], leading dimension ld, sim/random.hpp
+// fill_normals_interleaved) and x is written epoch-major [epoch][row]. Each value goes
+// through the same operations in the same order whatever the lanes, so every clone gives
+// the same bits.
+//
+// kExtra (x already holds white noise and motion to add, instead of sigma * zw): epoch
+// by epoch, the vector lanes across the n rows.
+//
+// Otherwise rows go in groups of 8 (a GCC vector of doubles), the group outermost and
+// the epochs inside it, so the walk and Gauss-Markov states of a group stay in registers
+// across the block instead of a load and store per epoch. The per-row arrays hold ld
+// entries, zero beyond row n, so the last group is a whole vector too; its stores are
+// cut to the rows that exist (4-, 2-, 1-value moves), never into the next epoch's rows.
+// The comparisons are std::max(v, -fs) and std::min(v, fs) written out: (v < -fs) ? -fs
+// : v and (fs < v) ? fs : v.
+template <bool kWalk, bool kGm, int kQ>
+__attribute__((always_inline)) inline void compose_row_groups(
+    std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
+    const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
+    const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
+    double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
+    double* __restrict x) {
+  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
+  typedef float F8 __attribute__((vector_size(8 * sizeof(float))));
+  // (No helper functions: a 64-byte vector as a parameter or result trips -Wpsabi.)
+#define GYROARRAY_SPLAT(c) V8{(c), (c), (c), (c), (c), (c), (c), (c)}
+  const auto un = static_cast<std::size_t>(n);
+  const V8 lo = GYROARRAY_SPLAT(-fs), hi = GYROARRAY_SPLAT(fs), vq = GYROARRAY_SPLAT(q);
+  const V8 viq = GYROARRAY_SPLAT(inv_q), magic = GYROARRAY_SPLAT(kRoundMagic);
+  const V8 one = GYROARRAY_SPLAT(1.0);
+#undef GYROARRAY_SPLAT
+  V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{}, zv;
+  F8 zf;
+#define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
+  for (std::size_t g = 0; g < un; g += 8) {
+    const std::size_t rows = std::min<std::size_t>(8, un - g);
+    std::memcpy(&bias, bias_on + g, sizeof bias);
+    std::memcpy(&sw, sig_w + g, sizeof sw);
+    if constexpr (kWalk) {
+      std::memcpy(&st, step_k + g, sizeof st);
+      std::memcpy(&w, walk + g, sizeof w);
+    }
+    if constexpr (kGm) {
+      std::memcpy(&ph, phi + g, sizeof ph);
+      std::memcpy(&dr, drive + g, sizeof dr);
+      std::memcpy(&gmv, gm + g, sizeof gmv);
+    }
+    // One epoch of the group into v (inlined; by reference: -Wpsabi again).
+    const auto epoch = [&](std::size_t j, V8& v) __attribute__((always_inline)) {
+      v = bias;
+      zv = GYROARRAY_LOAD_F(zw + j * ld + g);
+      v += sw * zv;
+      if constexpr (kWalk) {
+        zv = GYROARRAY_LOAD_F(zk + j * ld + g);
+        w = w + st * zv;
+        v += w;
+      }
+      if constexpr (kGm) {
+        zv = GYROARRAY_LOAD_F(zg + j * ld + g);
+        gmv = ph * gmv + dr * zv;
+        v += gmv;
+      }
+      v = v < lo ? lo : v;
+      v = hi < v ? hi : v;
+      if constexpr (kQ != 0) {
+        const V8 u = v * viq;
+        V8 k = (u + magic) - magic;              // nearest level (ties to even)
+        if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
+        v = k * vq;
+      }
+    };
+    V8 v;
+    if (rows == 8) {
+      for (std::size_t j = 0; j < nb; ++j) {
+        epoch(j, v);
+        std::memcpy(x + j * un + g, &v, sizeof v);
+      }
+    } else {  // the last group: cut to the rows that exist
+      for (std::size_t j = 0; j < nb; ++j) {
+        epoch(j, v);
+        double* __restrict xo = x + j * un + g;
+        const char* src = reinterpret_cast<const char*>(&v);
+        std::size_t r = 0;
+        for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
+          if (rows - r >= piece) {
+            std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
+            r += piece;
+          }
+      }
+    }
+    if constexpr (kWalk) std::memcpy(walk + g, &w, sizeof w);
+    if constexpr (kGm) std::memcpy(gm + g, &gmv, sizeof gmv);
+  }
+#undef GYROARRAY_LOAD_F
+}
+
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
 __attribute__((always_inline)) inline void compose_rows_impl(
     std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
     const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
     const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
     double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
-    double* __restrict x, double* __restrict xs) {
-  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
+    double* __restrict x) {
+  if constexpr (!kExtra) {
+    compose_row_groups<kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, walk, gm,
+                                       bias_on, fs, q, inv_q, x);
+    return;
+  }
   const auto un = static_cast<std::size_t>(n);
-  const bool padded = !kExtra && un >= 8;
-  const std::size_t lanes = padded ? ld : un;
   for (std::size_t j = 0; j < nb; ++j) {
     // Buffers of terms not in this kernel may be empty (null): no pointer into them.
-    double* __restrict xj = padded ? xs : x + j * un;
-    const float* __restrict zwj = kExtra ? nullptr : zw + j * ld;
+    double* __restrict xj = x + j * un;
     const float* __restrict zkj = kWalk ? zk + j * ld : nullptr;
     const float* __restrict zgj = kGm ? zg + j * ld : nullptr;
-    for (std::size_t r = 0; r < lanes; ++r) {
+    for (std::size_t r = 0; r < un; ++r) {
       double v = bias_on[r];
-      if constexpr (kExtra) {
-        v += xj[r];
-      } else {
-        v += sig_w[r] * static_cast<double>(zwj[r]);
-      }
+      v += xj[r];
       if constexpr (kWalk) {
         const double w = walk[r] + step_k[r] * static_cast<double>(zkj[r]);
         walk[r] = w;
@@ -96,12 +177,6 @@ __attribute__((always_inline)) inline void compose_rows_impl(
       }
       xj[r] = v;
     }
-    if (padded) {
-      double* __restrict xo = x + j * un;
-      std::size_t r = 0;
-      for (; r + 8 <= un; r += 8) std::memcpy(xo + r, xs + r, sizeof(V8));
-      if (r < un) std::memcpy(xo + un - 8, xs + un - 8, sizeof(V8));
-    }
   }
 }
 
@@ -110,9 +185,9 @@ __attribute__((always_inline)) inline void compose_rows_impl(
                              const double* sig_w, const float* zk, const double* step_k,    \
                              const float* zg, const double* phi, const double* drive,       \
                              double* walk, double* gm, const double* bias_on, double fs,    \
-                             double q, double inv_q, double* x, double* xs) {               \
+                             double q, double inv_q, double* x) {                           \
     compose_rows_impl<EXTRA, WALK, GM, Q>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, \
-                                          walk, gm, bias_on, fs, q, inv_q, x, xs);          \
+                                          walk, gm, bias_on, fs, q, inv_q, x);              \
   }
 // The benchmark's combination (white + walk, rounding) gets its own vectorised clones;
 // every other combination uses the generic instantiations below.
@@ -123,16 +198,16 @@ GYROARRAY_COMPOSE_ROWS(compose_rows_white_round, false, false, false, 1)
 using ComposeRowsFn = void (*)(std::size_t, int, std::size_t, const float*, const double*,
                                const float*, const double*, const float*, const double*,
                                const double*, double*, double*, const double*, double, double,
-                               double, double*, double*);
+                               double, double*);
 
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
 void compose_rows_generic(std::size_t nb, int n, std::size_t ld, const float* zw,
                           const double* sig_w, const float* zk, const double* step_k,
                           const float* zg, const double* phi, const double* drive, double* walk,
                           double* gm, const double* bias_on, double fs, double q, double inv_q,
-                          double* x, double* xs) {
+                          double* x) {
   compose_rows_impl<kExtra, kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive,
-                                            walk, gm, bias_on, fs, q, inv_q, x, xs);
+                                            walk, gm, bias_on, fs, q, inv_q, x);
 }
 
 template <bool kExtra, bool kWalk, bool kGm>
@@ -359,7 +434,6 @@ struct MonteCarlo::Workspace {
   std::vector<std::int64_t> out_epoch;
   // per-trial state
   std::vector<double> bias_on, walk, gm, phi, drive, walk_step;  // ld entries (zero padded)
-  std::vector<double> xs;                // [ld] scratch row of the composing kernel
   Eigen::MatrixXd H_true;
   detail::FusionEngine::Runner fusion;   // filter path and data-sheet series
   detail::FaultInjector::TrialState fault_state;  // faults (sim/faults.hpp)
@@ -579,7 +653,6 @@ class MonteCarlo::Trial {
     compose_ = pick_compose(epoch_major_, has_walk_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
     ws.z.resize(kB);
     ws.x.resize(kB * n);
-    ws.xs.resize(ld_);  // the composing kernel's scratch row
     // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
     ws.zw.resize(kB * ld_);
     if (has_walk_) ws.zk.resize(kB * ld_);
@@ -678,7 +751,7 @@ class MonteCarlo::Trial {
     // 4. m = H w + errors, then saturation and quantization per axis.
     compose_(nb, n, ld_, ws.zw.data(), mc_.sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
              ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
-             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x, ws.xs.data());
+             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x);
     // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
     const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
     stats_.saturated += count_at_edge(x, nb * static_cast<std::size_t>(n), edge);

@@ -277,11 +277,12 @@ TEST_CASE("monte_carlo: the interleaved path (whole vectors over padded rows) an
           "epoch-major path give the same bits for every row count",
           "[sim][monte_carlo][determinism]") {
   // A constant zero body rate sends the noise through the epoch-major path (normals per
-  // row, motion added, n lanes); static uses the interleaved one (ld lanes, the row
-  // copied back in 8-value moves). The arithmetic per value is the same, so every row
-  // count must give the same bits: 3 and 6 rows (fewer than 8: n lanes), 9, 12, 30
-  // and 33 (a last move overlapping the one before). A move that ran past its epoch's
-  // rows zeroed whole epochs (std 0.041 -> 0.030 for 3 rows) when this was written.
+  // row, motion added, lanes across the rows of an epoch); static uses the interleaved
+  // one (groups of 8 padded rows, each over all epochs, the last group's stores cut to
+  // its rows). The arithmetic per value is the same, so every row count must give the
+  // same bits: 3 and 6 rows (one partial group), 9, 12, 30 and 33. A store that ran past
+  // its epoch's rows zeroed whole epochs (std 0.041 -> 0.030 for 3 rows) when this was
+  // written; leaving out the last group's stores fails 8 of these checks.
   for (int k : {1, 2, 3, 4, 10, 11}) {
     CAPTURE(k);
     const geometry::SensorArray array = triads(k, 0.04);
