@@ -228,21 +228,57 @@ ComposeRowsFn pick_compose(bool extra, bool walk, bool gm, int qmode) {
   return gm ? pick_q<false, false, true>(qmode) : pick_q<false, false, false>(qmode);
 }
 
-// fused[i][k] = sum_r F[i][r] y[r][k] - w_true[k][i]: axpy over k in a fixed row order.
-GYROARRAY_CLONES
-void fuse_block(std::size_t nout, int n, int d, const double* __restrict F,
-                const double* __restrict y, std::size_t ystride,
-                const double* __restrict w_out, double* __restrict fused, std::size_t fstride) {
-  for (int i = 0; i < d; ++i) {
-    double* __restrict fi = fused + static_cast<std::size_t>(i) * fstride;
-    for (std::size_t k = 0; k < nout; ++k) fi[k] = 0.0;
-    for (int r = 0; r < n; ++r) {
-      const double f = F[static_cast<std::size_t>(i) * static_cast<std::size_t>(n) + static_cast<std::size_t>(r)];
-      const double* __restrict yr = y + static_cast<std::size_t>(r) * ystride;
-      for (std::size_t k = 0; k < nout; ++k) fi[k] += f * yr[k];
+// fused[i][k] = sum_r F[i][r] y[r][k] - w_true[k][i], the sum in row order r = 0, 1, ...
+// from 0.0. Epochs go 32 at a time (four GCC vectors of 8) with the D x 4 sums in
+// registers while the rows stream past, each row read once for all axes (an axpy per
+// axis and row read and wrote the sums once per row); the remaining epochs one by one,
+// with the same order per value, so the bits do not depend on where an epoch falls.
+template <int D>
+__attribute__((always_inline)) inline void fuse_block_d(std::size_t nout, int n, const double* __restrict F,
+                                                        const double* __restrict y, std::size_t ystride,
+                                                        const double* __restrict w_out,
+                                                        double* __restrict fused, std::size_t fstride) {
+  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
+  constexpr std::size_t kW = 4;  // vectors per step
+  const auto un = static_cast<std::size_t>(n);
+  std::size_t k0 = 0;
+  for (; k0 + 8 * kW <= nout; k0 += 8 * kW) {
+    V8 acc[D][kW] = {};
+    V8 yv[kW];
+    for (std::size_t r = 0; r < un; ++r) {
+      const double* __restrict yr = y + r * ystride + k0;
+      for (std::size_t c = 0; c < kW; ++c) std::memcpy(&yv[c], yr + 8 * c, sizeof(V8));
+      for (int i = 0; i < D; ++i) {
+        const double f = F[static_cast<std::size_t>(i) * un + r];
+        const V8 fv = {f, f, f, f, f, f, f, f};
+        for (std::size_t c = 0; c < kW; ++c) acc[i][c] += fv * yv[c];
+      }
     }
-    if (w_out)
-      for (std::size_t k = 0; k < nout; ++k) fi[k] -= w_out[k * static_cast<std::size_t>(d) + static_cast<std::size_t>(i)];
+    for (int i = 0; i < D; ++i)
+      for (std::size_t c = 0; c < kW; ++c)
+        std::memcpy(fused + static_cast<std::size_t>(i) * fstride + k0 + 8 * c, &acc[i][c], sizeof(V8));
+  }
+  for (; k0 < nout; ++k0)
+    for (int i = 0; i < D; ++i) {
+      double acc = 0.0;
+      for (std::size_t r = 0; r < un; ++r) acc += F[static_cast<std::size_t>(i) * un + r] * y[r * ystride + k0];
+      fused[static_cast<std::size_t>(i) * fstride + k0] = acc;
+    }
+  if (w_out)
+    for (int i = 0; i < D; ++i) {
+      double* __restrict fi = fused + static_cast<std::size_t>(i) * fstride;
+      for (std::size_t k = 0; k < nout; ++k) fi[k] -= w_out[k * static_cast<std::size_t>(D) + static_cast<std::size_t>(i)];
+    }
+}
+
+GYROARRAY_CLONES
+void fuse_block(std::size_t nout, int n, int d, const double* F, const double* y, std::size_t ystride,
+                const double* w_out, double* fused, std::size_t fstride) {
+  switch (d) {  // the array's dimension: 1 (one axis), 2 (planar) or 3
+    case 1: return fuse_block_d<1>(nout, n, F, y, ystride, w_out, fused, fstride);
+    case 2: return fuse_block_d<2>(nout, n, F, y, ystride, w_out, fused, fstride);
+    case 3: return fuse_block_d<3>(nout, n, F, y, ystride, w_out, fused, fstride);
+    default: throw InvalidInput("fusion: an array of dimension " + std::to_string(d) + " (expected 1, 2 or 3)");
   }
 }
 
