@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -19,13 +20,18 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
+    double v = 0.0;
     try {
       std::size_t pos = 0;
-      out.push_back(std::stod(item, &pos));
+      v = std::stod(item, &pos);
       if (pos != item.size()) throw std::invalid_argument(item);
+    } catch (const std::out_of_range&) {
+      throw InvalidInput(what + ": '" + item + "' is not a finite number");
     } catch (const std::exception&) {
       throw InvalidInput(what + ": '" + item + "' is not a number");
     }
+    if (!std::isfinite(v)) throw InvalidInput(what + ": '" + item + "' is not a finite number");
+    out.push_back(v);
   }
   return out;
 }

@@ -15,7 +15,8 @@
 
 namespace gyroarray::cli {
 
-/// Parses "a,b,c" into numbers. Throws InvalidInput naming `what`.
+/// Parses "a,b,c" into finite numbers. Throws InvalidInput naming `what` and the item
+/// ("is not a number", "is not a finite number": nan, inf, 1e999).
 std::vector<double> parse_number_list(const std::string& text, const std::string& what);
 
 /// Prints `text` to stdout and flushes.

@@ -108,7 +108,7 @@ void run_allan(const AllanArgs& a) {
   o.rate_hz = a.rate_hz;
   o.allan.estimator = parse_allan_estimator(a.estimator, "--estimator");
   o.allan.confidence = a.confidence;
-  if (!a.tau.empty()) o.allan.tau_s = parse_finite_list(a.tau, "--taus");
+  if (!a.tau.empty()) o.allan.tau_s = parse_number_list(a.tau, "--taus");
   const FlagNames flags = {{"rate_hz", "--rate-hz"}, {"confidence", "--confidence"}, {"tau_s", "--taus"}};
   naming_flags(flags, [&] { o.validate(); });
   recorded::Recording rec = read_rates(a);

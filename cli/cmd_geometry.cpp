@@ -85,12 +85,13 @@ void run_geometry(const GeometryArgs& a) {
     print(a.json ? out.dump(2) + "\n" : text);
     return;
   }
-  const auto pos_list = parse_number_list(a.positions, "--positions");
-  if (pos_list.size() != 1 && pos_list.size() != faces.size())
+  // 0-based, each in 1..(the most positions of any face); sensors_on_faces checks each
+  // against its own face.
+  const std::vector<int> positions =
+      core::parse_one_based_list(a.positions, platform.most_mounting_positions(), "--positions", true);
+  if (positions.size() != 1 && positions.size() != faces.size())
     throw InvalidInput(fmt::format("--positions: give one position or one per face ({} faces)",
                                    faces.size()));
-  std::vector<int> positions;
-  for (double p : pos_list) positions.push_back(static_cast<int>(p) - 1);
   std::vector<Sensor> sensors = geometry::sensors_on_faces(
       platform, faces, positions, a.single_axis ? geometry::SensorKind::kSingleAxis : geometry::SensorKind::kTriad,
       rf, rp);

@@ -293,7 +293,7 @@ SyncPlan sync_plan(const RecordedArgs& a) {
   naming_flags(kSyncFlags, [&] { plan.offset.validate(); });
   std::vector<double> offsets;
   if (!a.clock_offsets.empty()) {
-    offsets = parse_finite_list(a.clock_offsets, "--clock-offsets");
+    offsets = parse_number_list(a.clock_offsets, "--clock-offsets");
     if (offsets.size() != a.files.size())
       throw InvalidInput(fmt::format("--clock-offsets: {} offsets for {} files (one per file, in order)",
                                      offsets.size(), a.files.size()));
@@ -538,7 +538,7 @@ CharacterizeOptions characterize_options(const CharacterizeArgs& a) {
   o.resample_rate_hz = a.resample_rate;
   o.allan.estimator = parse_allan_estimator(a.estimator, "--estimator");
   o.allan.confidence = a.confidence;
-  if (!a.taus.empty()) o.allan.tau_s = parse_finite_list(a.taus, "--taus");
+  if (!a.taus.empty()) o.allan.tau_s = parse_number_list(a.taus, "--taus");
   naming_flags(kCharacterizeFlags, [&] { o.validate(); });
   return o;
 }
@@ -816,8 +816,7 @@ FusionGeometry fusion_geometry(const FuseArgs& a, std::size_t files) {
   if (g.triads.faces.size() != files)
     throw InvalidInput(fmt::format("--faces: {} faces for {} files (one per file, in order)",
                                    g.triads.faces.size(), files));
-  int positions = 1;
-  for (int f = 0; f < platform.face_count(); ++f) positions = std::max(positions, platform.mounting_positions(f));
+  const int positions = platform.most_mounting_positions();
   g.triads.positions = core::parse_one_based_list(a.positions, positions, "--positions", true);
   if (a.reference_face < 1 || a.reference_face > platform.face_count())
     throw InvalidInput(fmt::format("--reference-face: expected a face 1..{}, got {}", platform.face_count(),

@@ -118,13 +118,6 @@ void add_import_options(CLI::App* cmd, ImportArgs& a, const std::string& imp) {
       ->group(imp);
 }
 
-std::vector<double> parse_finite_list(const std::string& text, const std::string& flag) {
-  const std::vector<double> v = parse_number_list(text, flag);
-  for (double x : v)
-    if (!std::isfinite(x)) throw InvalidInput(fmt::format("{}: '{}' is not a finite number", flag, x));
-  return v;
-}
-
 void require_in_range(double value, double lo, double hi, const std::string& flag,
                       const std::string& what) {
   if (!(value >= lo && value <= hi))

@@ -52,9 +52,6 @@ sim::AllanEstimator parse_allan_estimator(const std::string& text, const std::st
 /// "a,b,c" -> {"a", "b", "c"} (empty items dropped).
 std::vector<std::string> split_names(const std::string& text);
 
-/// Parses a comma-separated list of finite numbers; throws InvalidInput naming `flag`.
-std::vector<double> parse_finite_list(const std::string& text, const std::string& flag);
-
 /// Throws InvalidInput naming `flag` unless `value` is finite and in [lo, hi].
 void require_in_range(double value, double lo, double hi, const std::string& flag,
                       const std::string& what);

@@ -110,6 +110,12 @@ int Platform::mounting_positions(int face) const {
   return static_cast<int>(faces_[face].vertices.size());
 }
 
+int Platform::most_mounting_positions() const {
+  int m = 1;
+  for (int f = 0; f < face_count(); ++f) m = std::max(m, mounting_positions(f));
+  return m;
+}
+
 Eigen::Matrix3d Platform::face_frame(int face, int position) const {
   check_face(face, "face");
   const Face& f = faces_[face];

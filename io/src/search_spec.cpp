@@ -86,12 +86,6 @@ Eigen::Vector3d sigma_xyz(const YNode& n) {
   return s;
 }
 
-int most_positions(const geometry::Platform& platform) {
-  int m = 1;
-  for (int f = 0; f < platform.face_count(); ++f) m = std::max(m, platform.mounting_positions(f));
-  return m;
-}
-
 optim::SearchProblem build_problem(const YNode& run, const optim::SearchSetup& setup) {
   try {
     return optim::build_search_problem(setup);
@@ -175,7 +169,7 @@ optim::SearchSetup parse_search_setup(const YNode& run) {
       setup.mapped_face_indices = one_based_indices(fn, faces, "face");
     }
     if (m.has("positions"))
-      setup.position_indices = one_based_indices(m["positions"], most_positions(platform), "position");
+      setup.position_indices = one_based_indices(m["positions"], platform.most_mounting_positions(), "position");
     if (m.has("sigma_dps")) {
       const YNode ms = m["sigma_dps"];
       for (std::size_t i = 0; i < ms.size(); ++i) setup.mapped_sigma_xyz_dps.push_back(sigma_xyz(ms.at(i)));
@@ -184,7 +178,7 @@ optim::SearchSetup parse_search_setup(const YNode& run) {
   }
   const YNode pn = run["positions"];
   if (pn.defined() && !(pn.is_scalar() && pn.as_string() == "all"))
-    setup.position_indices = one_based_indices(pn, most_positions(platform), "position");
+    setup.position_indices = one_based_indices(pn, platform.most_mounting_positions(), "position");
   return setup;
 }
 

@@ -66,6 +66,17 @@ expect 2 "--rank-timeout: Value 0 not in range" run "$src/studies/table3.yaml" -
 expect 2 "--rank-timeout: expected seconds in [1, 604800], got nan" run "$src/studies/table3.yaml" --rank-timeout nan --dry-run
 expect 2 "--checkpoint-s: expected a positive number of seconds, got nan" run "$src/studies/table3.yaml" --checkpoint-s nan --dry-run
 
+# ---- number lists: one parser, finite numbers only; positions are whole numbers ----------
+expect 2 "--sigma-xyz: 'nan' is not a finite number" geometry --sigma-xyz nan,0.1,0.1
+expect 2 "--weights: '1e999' is not a finite number" search --weights 1e999,1,1
+expect 2 "--taus: 'inf' is not a finite number" allan tiny.csv --time-name t --taus 1,inf
+# geometry --positions went through the number list and a cast to int: '1,nan' became
+# position -2147483648 and '2.5' position 2.
+expect 2 "--positions: '2.5' is not a whole number" geometry --faces 1,2 --positions 1,2.5
+expect 2 "--positions: 'nan' is not a whole number" geometry --faces 1,2 --positions 1,nan
+expect 2 "--positions: '4' is outside 1..3" geometry --faces 1,2 --positions 1,4
+expect 0 "" geometry --faces 1,2 --positions 1,3 --brief
+
 # ---- simulate --fusion: the Kalman path (issue 14) -----------------------------------
 expect 2 "--q-rate: changes nothing here: fusion.method is wls" simulate --q-rate 3 --trials 1
 expect 2 "--q-acc: changes nothing here: fusion.rate_model is random-walk" simulate --fusion kalman --q-acc 5 --trials 1

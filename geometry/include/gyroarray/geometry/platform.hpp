@@ -43,6 +43,8 @@ class Platform {
   int face_count() const { return static_cast<int>(faces_.size()); }
   /// Number of mounting positions of a face (its number of edges).
   int mounting_positions(int face) const;
+  /// The most mounting positions of any face (the range a position list is read in).
+  int most_mounting_positions() const;
 
   /// Frame of a panel on `face` in `position`, as R_platform_panel: its columns are the
   /// panel's x (along face edge `position`), y = z cross x and z (outward normal from the
