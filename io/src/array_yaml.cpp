@@ -100,10 +100,14 @@ geometry::SensorSpec parse_sensor(const YNode& node, const std::string& default_
         (node.has("platform") ? node["platform"] : node).fail(e.what());
       }
     }();
-    const int face = static_cast<int>(node.required("face").as_int()) - 1;
-    const int pos = static_cast<int>(node.get_int("position", 1)) - 1;
-    const int rf = static_cast<int>(node.get_int("reference_face", 1)) - 1;
-    const int rp = static_cast<int>(node.get_int("reference_position", 1)) - 1;
+    // Ranges checked before the numbers become int: a cast took face 4294967297 as face 1.
+    // (Each position is checked against its own face by triad_on_face.)
+    const long long faces = platform.face_count(), positions = platform.most_mounting_positions();
+    node.required("face");
+    const int face = static_cast<int>(node.get_int_in("face", 1, 1, faces)) - 1;
+    const int pos = static_cast<int>(node.get_int_in("position", 1, 1, positions)) - 1;
+    const int rf = static_cast<int>(node.get_int_in("reference_face", 1, 1, faces)) - 1;
+    const int rp = static_cast<int>(node.get_int_in("reference_position", 1, 1, positions)) - 1;
     return {geometry::triad_on_face(platform, face, pos, rf, rp, name), triad_sigmas(node)};
   } catch (const YamlError&) {
     throw;

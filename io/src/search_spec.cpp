@@ -53,12 +53,10 @@ const Renamed& renamed_optimize_keys() {
 }
 
 /// An integer key in [lo, hi], range-checked as the 64-bit number YAML holds before it
-/// becomes an int.
+/// becomes an int (YNode::get_int_in).
 int int_in_range(const YNode& node, const std::string& key, long long fallback, long long lo,
                  long long hi) {
-  const long long v = node.get_int(key, fallback);
-  if (v < lo || v > hi) node[key].fail(fmt::format("expected an integer in {}..{}, got {}", lo, hi, v));
-  return static_cast<int>(v);
+  return static_cast<int>(node.get_int_in(key, fallback, lo, hi));
 }
 
 /// One YAML integer (a list element) in [lo, hi] as an int.

@@ -49,7 +49,15 @@ TEST_CASE("array yaml: bad entries point at the offending key", "[studies][array
   CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: triad, sigma_dps: 1}\n", "c.yaml")),
                     Catch::Contains("exactly one of"));
   CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: face, face: 21, platform: icosahedron, sigma_dps: 1}\n", "d.yaml")),
-                    Catch::Contains("numbered 1..20"));
+                    Catch::Contains("d.yaml:2:") && Catch::Contains("sensors[0].face: expected an integer in 1..20, got 21"));
+  // Checked before the number becomes an int (a cast took face 4294967297 as face 1 and
+  // position 4294967298 as position 2).
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: face, face: 4294967297, platform: icosahedron, sigma_dps: 1}\n", "d.yaml")),
+                    Catch::Contains("sensors[0].face: expected an integer in 1..20, got 4294967297"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: face, face: 2, position: 4294967298, platform: icosahedron, sigma_dps: 1}\n", "d.yaml")),
+                    Catch::Contains("sensors[0].position: expected an integer in 1..3, got 4294967298"));
+  CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: face, face: 2, reference_face: 0, platform: icosahedron, sigma_dps: 1}\n", "d.yaml")),
+                    Catch::Contains("sensors[0].reference_face: expected an integer in 1..20, got 0"));
   CHECK_THROWS_WITH(parse_array(YNode::load_string("sensorz: []\n", "e.yaml")),
                     Catch::Contains("did you mean 'sensors'?"));
   CHECK_THROWS_WITH(parse_array(YNode::load_string("sensors:\n  - {type: axis, direction: [1, 0, 0], sigma_dps: 0}\n", "f.yaml")),
