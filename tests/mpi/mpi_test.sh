@@ -210,7 +210,7 @@ runs:
   - kind: monte_carlo
     name: long
     rate_hz: 200
-    duration_s: 6000
+    duration_s: 15000
     trials: 96
     trials_per_chunk: 96
     sweep:
@@ -220,7 +220,8 @@ YAML
       > "$dir/long.json" || fail "units longer than the rank timeout must not end the job"
     study_s=$(sed -n 's/^  "seconds": \([0-9.]*\).*/\1/p' "$dir/long.json")
     echo "two whole run points on 2 ranks, study time ${study_s} s, --rank-timeout 1: completed"
-    # Meaningful only if each unit (one whole run point per rank) outlasts the timeout.
+    # Meaningful only if each unit (one whole run point per rank) outlasts the timeout:
+    # about 3.1 s on 2026-12-24's engine (6000 s of samples had become 1.3 s, too short).
     awk -v t="$study_s" 'BEGIN { exit !(t > 1.5) }' || fail "the long units took only ${study_s} s (the test needs units longer than the 1 s rank timeout)"
     # 2. Rank 1 stopped (SIGSTOP) in the middle of the stall study.
     timeout_s=3

@@ -1,6 +1,7 @@
 # Study for the MPI stall and signal tests (tests/mpi/CMakeLists.txt, mpi_test.sh modes
 # stall and signal): twelve Monte-Carlo run points of several trial chunks each, long enough
-# (about 3 s on two ranks of a quiet 2-core machine) for a rank to be stopped or signalled in the middle of it.
+# (about 2.7 s on two ranks of a quiet 2-core machine, 2026-12-24; 256 trials had become
+# 1.8 s as the engine got faster) for a rank to be stopped or signalled in the middle of it.
 study: mpi_stall
 description: "MPI stall and signal check"
 seed: 11
@@ -19,7 +20,7 @@ runs:
     name: mc
     rate_hz: 200
     duration_s: 360
-    trials: 256
+    trials: 384
     trials_per_chunk: 8
     noise: {bias_sigma_dps: 0.01}
     bias_method: moving-average
