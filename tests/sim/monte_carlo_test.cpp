@@ -282,7 +282,7 @@ TEST_CASE("monte_carlo: the interleaved path (whole vectors over padded rows) an
   // its rows). The arithmetic per value is the same, so every row count must give the
   // same bits: 3 and 6 rows (one partial group), 9, 12, 30 and 33. A store that ran past
   // its epoch's rows zeroed whole epochs (std 0.041 -> 0.030 for 3 rows) when this was
-  // written; leaving out the last group's stores fails 8 of these checks.
+  // written; dropping the last group's 2-value piece fails 6 of these checks.
   for (int k : {1, 2, 3, 4, 10, 11}) {
     CAPTURE(k);
     const geometry::SensorArray array = triads(k, 0.04);
