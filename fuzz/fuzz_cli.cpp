@@ -97,7 +97,6 @@ void simulation_flags(const std::vector<std::string>& args) {
 
 void value_parsers(const std::string& t) {
   refused_or_parsed([&] { (void)cli::parse_number_list(t, "--x"); });
-  refused_or_parsed([&] { (void)cli::parse_finite_list(t, "--taus"); });
   refused_or_parsed([&] { (void)cli::parse_allan_estimator(t, "--estimator"); });
   refused_or_parsed([&] { (void)core::parse_one_based_list(t, 20, "--faces"); });
   refused_or_parsed([&] { (void)core::parse_one_based_list(t, 60, "--mapping", true); });
