@@ -56,87 +56,6 @@ std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 
 // cut to the rows that exist (4-, 2-, 1-value moves), never into the next epoch's rows.
 // The comparisons are std::max(v, -fs) and std::min(v, fs) written out: (v < -fs) ? -fs
 // : v and (fs < v) ? fs : v.
-template <bool kWalk, bool kGm, int kQ>
-__attribute__((always_inline)) inline void compose_row_groups(
-    std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
-    const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
-    const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
-    double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
-    double* __restrict x) {
-  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
-  typedef float F8 __attribute__((vector_size(8 * sizeof(float))));
-  // (No helper functions: a 64-byte vector as a parameter or result trips -Wpsabi.)
-#define GYROARRAY_SPLAT(c) V8{(c), (c), (c), (c), (c), (c), (c), (c)}
-  const auto un = static_cast<std::size_t>(n);
-  const V8 lo = GYROARRAY_SPLAT(-fs), hi = GYROARRAY_SPLAT(fs), vq = GYROARRAY_SPLAT(q);
-  const V8 viq = GYROARRAY_SPLAT(inv_q), magic = GYROARRAY_SPLAT(kRoundMagic);
-  const V8 one = GYROARRAY_SPLAT(1.0);
-#undef GYROARRAY_SPLAT
-  V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{}, zv;
-  F8 zf;
-#define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
-  for (std::size_t g = 0; g < un; g += 8) {
-    const std::size_t rows = std::min<std::size_t>(8, un - g);
-    std::memcpy(&bias, bias_on + g, sizeof bias);
-    std::memcpy(&sw, sig_w + g, sizeof sw);
-    if constexpr (kWalk) {
-      std::memcpy(&st, step_k + g, sizeof st);
-      std::memcpy(&w, walk + g, sizeof w);
-    }
-    if constexpr (kGm) {
-      std::memcpy(&ph, phi + g, sizeof ph);
-      std::memcpy(&dr, drive + g, sizeof dr);
-      std::memcpy(&gmv, gm + g, sizeof gmv);
-    }
-    // One epoch of the group into v (inlined; by reference: -Wpsabi again).
-    const auto epoch = [&](std::size_t j, V8& v) __attribute__((always_inline)) {
-      v = bias;
-      zv = GYROARRAY_LOAD_F(zw + j * ld + g);
-      v += sw * zv;
-      if constexpr (kWalk) {
-        zv = GYROARRAY_LOAD_F(zk + j * ld + g);
-        w = w + st * zv;
-        v += w;
-      }
-      if constexpr (kGm) {
-        zv = GYROARRAY_LOAD_F(zg + j * ld + g);
-        gmv = ph * gmv + dr * zv;
-        v += gmv;
-      }
-      v = v < lo ? lo : v;
-      v = hi < v ? hi : v;
-      if constexpr (kQ != 0) {
-        const V8 u = v * viq;
-        V8 k = (u + magic) - magic;              // nearest level (ties to even)
-        if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
-        v = k * vq;
-      }
-    };
-    V8 v;
-    if (rows == 8) {
-      for (std::size_t j = 0; j < nb; ++j) {
-        epoch(j, v);
-        std::memcpy(x + j * un + g, &v, sizeof v);
-      }
-    } else {  // the last group: cut to the rows that exist
-      for (std::size_t j = 0; j < nb; ++j) {
-        epoch(j, v);
-        double* __restrict xo = x + j * un + g;
-        const char* src = reinterpret_cast<const char*>(&v);
-        std::size_t r = 0;
-        for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
-          if (rows - r >= piece) {
-            std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
-            r += piece;
-          }
-      }
-    }
-    if constexpr (kWalk) std::memcpy(walk + g, &w, sizeof w);
-    if constexpr (kGm) std::memcpy(gm + g, &gmv, sizeof gmv);
-  }
-#undef GYROARRAY_LOAD_F
-}
-
 template <bool kExtra, bool kWalk, bool kGm, int kQ>
 __attribute__((always_inline)) inline void compose_rows_impl(
     std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
@@ -145,8 +64,78 @@ __attribute__((always_inline)) inline void compose_rows_impl(
     double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
     double* __restrict x) {
   if constexpr (!kExtra) {
-    compose_row_groups<kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, walk, gm,
-                                       bias_on, fs, q, inv_q, x);
+    typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
+    typedef float F8 __attribute__((vector_size(8 * sizeof(float))));
+    // (No helper functions: a 64-byte vector as a parameter or result trips -Wpsabi.)
+#define GYROARRAY_SPLAT(c) V8{(c), (c), (c), (c), (c), (c), (c), (c)}
+    const auto un = static_cast<std::size_t>(n);
+    const V8 lo = GYROARRAY_SPLAT(-fs), hi = GYROARRAY_SPLAT(fs), vq = GYROARRAY_SPLAT(q);
+    const V8 viq = GYROARRAY_SPLAT(inv_q), magic = GYROARRAY_SPLAT(kRoundMagic);
+    const V8 one = GYROARRAY_SPLAT(1.0);
+#undef GYROARRAY_SPLAT
+    V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{}, zv;
+    F8 zf;
+#define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
+    for (std::size_t g = 0; g < un; g += 8) {
+      const std::size_t rows = std::min<std::size_t>(8, un - g);
+      std::memcpy(&bias, bias_on + g, sizeof bias);
+      std::memcpy(&sw, sig_w + g, sizeof sw);
+      if constexpr (kWalk) {
+        std::memcpy(&st, step_k + g, sizeof st);
+        std::memcpy(&w, walk + g, sizeof w);
+      }
+      if constexpr (kGm) {
+        std::memcpy(&ph, phi + g, sizeof ph);
+        std::memcpy(&dr, drive + g, sizeof dr);
+        std::memcpy(&gmv, gm + g, sizeof gmv);
+      }
+      // One epoch of the group into v (inlined; by reference: -Wpsabi again).
+      const auto epoch = [&](std::size_t j, V8& v) __attribute__((always_inline)) {
+        v = bias;
+        zv = GYROARRAY_LOAD_F(zw + j * ld + g);
+        v += sw * zv;
+        if constexpr (kWalk) {
+          zv = GYROARRAY_LOAD_F(zk + j * ld + g);
+          w = w + st * zv;
+          v += w;
+        }
+        if constexpr (kGm) {
+          zv = GYROARRAY_LOAD_F(zg + j * ld + g);
+          gmv = ph * gmv + dr * zv;
+          v += gmv;
+        }
+        v = v < lo ? lo : v;
+        v = hi < v ? hi : v;
+        if constexpr (kQ != 0) {
+          const V8 u = v * viq;
+          V8 k = (u + magic) - magic;              // nearest level (ties to even)
+          if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
+          v = k * vq;
+        }
+      };
+      V8 v;
+      if (rows == 8) {
+        for (std::size_t j = 0; j < nb; ++j) {
+          epoch(j, v);
+          std::memcpy(x + j * un + g, &v, sizeof v);
+        }
+      } else {  // the last group: cut to the rows that exist
+        for (std::size_t j = 0; j < nb; ++j) {
+          epoch(j, v);
+          double* __restrict xo = x + j * un + g;
+          const char* src = reinterpret_cast<const char*>(&v);
+          std::size_t r = 0;
+          for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
+            if (rows - r >= piece) {
+              std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
+              r += piece;
+            }
+        }
+      }
+      if constexpr (kWalk) std::memcpy(walk + g, &w, sizeof w);
+      if constexpr (kGm) std::memcpy(gm + g, &gmv, sizeof gmv);
+    }
+#undef GYROARRAY_LOAD_F
     return;
   }
   const auto un = static_cast<std::size_t>(n);
