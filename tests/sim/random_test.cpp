@@ -2,6 +2,7 @@
 
 #include <Random123/philox.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -128,11 +129,70 @@ TEST_CASE("random: 2^22 normals have mean 0, variance 1, skewness 0 and kurtosis
   CHECK(std::abs(m.variance - 1.0) < k * std::sqrt(2.0 / nd));
   CHECK(std::abs(m.skewness) < k * std::sqrt(6.0 / nd));
   CHECK(std::abs(m.kurtosis - 3.0) < k * std::sqrt(24.0 / nd));
-  // Tail: P(|z| > 3) = 0.0026998; binomial standard error.
-  std::size_t tail = 0;
-  for (float v : z) tail += std::abs(v) > 3.0f;
-  const double p = 0.0026997960632601866;
-  CHECK(std::abs(static_cast<double>(tail) - p * nd) < k * std::sqrt(nd * p * (1 - p)));
+  // Tails: P(|z| > t) = erfc(t / sqrt 2), binomial standard error; the conditional share
+  // beyond 4.5 among those beyond 3.5 checks the shape of the far tail.
+  for (double t : {1.0, 2.0, 3.0, 3.5, 4.0, 4.5}) {
+    std::size_t tail = 0;
+    for (float v : z) tail += std::abs(v) > t;
+    const double p = std::erfc(t / std::sqrt(2.0));
+    INFO("P(|z| > " << t << ")");
+    CHECK(std::abs(static_cast<double>(tail) - p * nd) < k * std::sqrt(nd * p * (1 - p)));
+  }
+  std::size_t beyond_a = 0, beyond_b = 0;
+  for (float v : z) {
+    REQUIRE(std::isfinite(v));
+    beyond_a += std::abs(v) > 3.5f;
+    beyond_b += std::abs(v) > 4.5f;
+  }
+  const double q = std::erfc(4.5 / std::sqrt(2.0)) / std::erfc(3.5 / std::sqrt(2.0));
+  const double na = static_cast<double>(beyond_a);
+  CHECK(std::abs(static_cast<double>(beyond_b) - q * na) < k * std::sqrt(na * q * (1 - q)));
+}
+
+namespace {
+double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+}  // namespace
+
+TEST_CASE("random: 2^22 normals pass Kolmogorov-Smirnov and a 200-bin chi-square against N(0, 1)",
+          "[sim][random][statistics]") {
+  const std::size_t n = std::size_t{1} << 22;
+  std::vector<float> z(n);
+  fill_normals({11, 3, stream_id(StreamKind::kUser, 2, 1)}, 0, n, z.data());
+  std::vector<double> x(z.begin(), z.end());
+  std::sort(x.begin(), x.end());
+  const double nd = static_cast<double>(n);
+  double d = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double f = normal_cdf(x[i]);
+    d = std::max({d, f - static_cast<double>(i) / nd, static_cast<double>(i + 1) / nd - f});
+  }
+  // Kolmogorov: P(sqrt(n) D > 2.4) = 2 sum (-1)^(k-1) exp(-2 k^2 2.4^2) = 2.0e-5, the
+  // false-failure probability (the statistic's own discreteness only lowers it).
+  CHECK(std::sqrt(nd) * d < 2.4);
+  // Chi-square over 200 bins of equal probability (edges by bisection of the CDF):
+  // 199 degrees of freedom; the 1e-5 upper quantile is 296 by Wilson-Hilferty
+  // (199 (1 - 2 / (9 199) + 4.265 sqrt(2 / (9 199)))^3), the false-failure probability.
+  const int bins = 200;
+  std::vector<double> edges(bins + 1);
+  edges.front() = -1e300;
+  edges.back() = 1e300;
+  for (int b = 1; b < bins; ++b) {
+    double lo = -10, hi = 10;
+    for (int it = 0; it < 200; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (normal_cdf(mid) < static_cast<double>(b) / bins ? lo : hi) = mid;
+    }
+    edges[static_cast<std::size_t>(b)] = 0.5 * (lo + hi);
+  }
+  double chi2 = 0;
+  std::size_t i = 0;
+  for (int b = 0; b < bins; ++b) {
+    std::size_t c = 0;
+    while (i < n && x[i] < edges[static_cast<std::size_t>(b) + 1]) ++c, ++i;
+    const double e = nd / bins;
+    chi2 += (static_cast<double>(c) - e) * (static_cast<double>(c) - e) / e;
+  }
+  CHECK(chi2 < 296);
 }
 
 TEST_CASE("random: streams of different trial, stream or seed are different",
