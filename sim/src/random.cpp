@@ -139,28 +139,34 @@ __attribute__((target("avx512f"))) void philox_rounds_avx512(
   const __mmask16 odd = 0xAAAA;
   std::size_t i = 0;
   for (; i + 16 <= n; i += 16) {
-    __m512i c0 = _mm512_loadu_si512(w0 + i), c1 = _mm512_loadu_si512(w1 + i);
-    __m512i c2 = _mm512_loadu_si512(w2 + i), c3 = _mm512_loadu_si512(w3 + i);
+    // The even and the odd 32-bit lanes go separately, each in the low half of a 64-bit
+    // lane ("e" and "o"), where vpmuludq reads it: then a product's low half is the next
+    // round's word as it stands, and its high half is one shift away. The high halves of
+    // the 64-bit lanes carry garbage that nothing reads (vpmuludq ignores them, and xor
+    // is lane-wise), so a round costs 4 multiplies, 4 shifts and 4 three-way xors.
+    const __m512i c0 = _mm512_loadu_si512(w0 + i), c1 = _mm512_loadu_si512(w1 + i);
+    const __m512i c2 = _mm512_loadu_si512(w2 + i), c3 = _mm512_loadu_si512(w3 + i);
+    __m512i e0 = c0, o0 = _mm512_srli_epi64(c0, 32), e1 = c1, o1 = _mm512_srli_epi64(c1, 32);
+    __m512i e2 = c2, o2 = _mm512_srli_epi64(c2, 32), e3 = c3, o3 = _mm512_srli_epi64(c3, 32);
     for (int r = 0; r < kRounds; ++r) {
-      // Even 32-bit lanes multiply in place, odd ones after a 32-bit shift; the halves
-      // of the 64-bit products are then blended back into 32-bit lanes.
-      const __m512i pe0 = _mm512_mul_epu32(c0, m0);
-      const __m512i po0 = _mm512_mul_epu32(_mm512_srli_epi64(c0, 32), m0);
-      const __m512i pe1 = _mm512_mul_epu32(c2, m1);
-      const __m512i po1 = _mm512_mul_epu32(_mm512_srli_epi64(c2, 32), m1);
-      const __m512i hi0 = _mm512_mask_blend_epi32(odd, _mm512_srli_epi64(pe0, 32), po0);
-      const __m512i lo0 = _mm512_mask_blend_epi32(odd, pe0, _mm512_slli_epi64(po0, 32));
-      const __m512i hi1 = _mm512_mask_blend_epi32(odd, _mm512_srli_epi64(pe1, 32), po1);
-      const __m512i lo1 = _mm512_mask_blend_epi32(odd, pe1, _mm512_slli_epi64(po1, 32));
-      c0 = _mm512_xor_si512(_mm512_xor_si512(hi1, c1), _mm512_set1_epi32(static_cast<int>(k0s[r])));
-      c1 = lo1;
-      c2 = _mm512_xor_si512(_mm512_xor_si512(hi0, c3), _mm512_set1_epi32(static_cast<int>(k1s[r])));
-      c3 = lo0;
+      const __m512i k0 = _mm512_set1_epi32(static_cast<int>(k0s[r]));
+      const __m512i k1 = _mm512_set1_epi32(static_cast<int>(k1s[r]));
+      const __m512i pe0 = _mm512_mul_epu32(e0, m0), po0 = _mm512_mul_epu32(o0, m0);
+      const __m512i pe1 = _mm512_mul_epu32(e2, m1), po1 = _mm512_mul_epu32(o2, m1);
+      // 0x96: a ^ b ^ c.
+      e0 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe1, 32), e1, k0, 0x96);
+      o0 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po1, 32), o1, k0, 0x96);
+      e1 = pe1;
+      o1 = po1;
+      e2 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe0, 32), e3, k1, 0x96);
+      o2 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po0, 32), o3, k1, 0x96);
+      e3 = pe0;
+      o3 = po0;
     }
-    _mm512_storeu_si512(w0 + i, c0);
-    _mm512_storeu_si512(w1 + i, c1);
-    _mm512_storeu_si512(w2 + i, c2);
-    _mm512_storeu_si512(w3 + i, c3);
+    _mm512_storeu_si512(w0 + i, _mm512_mask_blend_epi32(odd, e0, _mm512_slli_epi64(o0, 32)));
+    _mm512_storeu_si512(w1 + i, _mm512_mask_blend_epi32(odd, e1, _mm512_slli_epi64(o1, 32)));
+    _mm512_storeu_si512(w2 + i, _mm512_mask_blend_epi32(odd, e2, _mm512_slli_epi64(o2, 32)));
+    _mm512_storeu_si512(w3 + i, _mm512_mask_blend_epi32(odd, e3, _mm512_slli_epi64(o3, 32)));
   }
   for (; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
 }
