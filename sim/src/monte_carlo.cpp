@@ -73,67 +73,108 @@ __attribute__((always_inline)) inline void compose_rows_impl(
     const V8 viq = GYROARRAY_SPLAT(inv_q), magic = GYROARRAY_SPLAT(kRoundMagic);
     const V8 one = GYROARRAY_SPLAT(1.0);
 #undef GYROARRAY_SPLAT
-    V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{}, zv;
-    F8 zf;
+    // The state of one group of 8 rows.
+    struct Group {
+      V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{};
+    };
 #define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
-    for (std::size_t g = 0; g < un; g += 8) {
-      const std::size_t rows = std::min<std::size_t>(8, un - g);
-      std::memcpy(&bias, bias_on + g, sizeof bias);
-      std::memcpy(&sw, sig_w + g, sizeof sw);
+    const auto load = [&](std::size_t g, Group& s) __attribute__((always_inline)) {
+      std::memcpy(&s.bias, bias_on + g, sizeof s.bias);
+      std::memcpy(&s.sw, sig_w + g, sizeof s.sw);
       if constexpr (kWalk) {
-        std::memcpy(&st, step_k + g, sizeof st);
-        std::memcpy(&w, walk + g, sizeof w);
+        std::memcpy(&s.st, step_k + g, sizeof s.st);
+        std::memcpy(&s.w, walk + g, sizeof s.w);
       }
       if constexpr (kGm) {
-        std::memcpy(&ph, phi + g, sizeof ph);
-        std::memcpy(&dr, drive + g, sizeof dr);
-        std::memcpy(&gmv, gm + g, sizeof gmv);
+        std::memcpy(&s.ph, phi + g, sizeof s.ph);
+        std::memcpy(&s.dr, drive + g, sizeof s.dr);
+        std::memcpy(&s.gmv, gm + g, sizeof s.gmv);
       }
-      // One epoch of the group into v (inlined; by reference: -Wpsabi again).
-      const auto epoch = [&](std::size_t j, V8& v) __attribute__((always_inline)) {
-        v = bias;
-        zv = GYROARRAY_LOAD_F(zw + j * ld + g);
-        v += sw * zv;
-        if constexpr (kWalk) {
-          zv = GYROARRAY_LOAD_F(zk + j * ld + g);
-          w = w + st * zv;
-          v += w;
-        }
-        if constexpr (kGm) {
-          zv = GYROARRAY_LOAD_F(zg + j * ld + g);
-          gmv = ph * gmv + dr * zv;
-          v += gmv;
-        }
-        v = v < lo ? lo : v;
-        v = hi < v ? hi : v;
-        if constexpr (kQ != 0) {
-          const V8 u = v * viq;
-          V8 k = (u + magic) - magic;              // nearest level (ties to even)
-          if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
-          v = k * vq;
-        }
-      };
-      V8 v;
+    };
+    const auto save = [&](std::size_t g, const Group& s) __attribute__((always_inline)) {
+      if constexpr (kWalk) std::memcpy(walk + g, &s.w, sizeof s.w);
+      if constexpr (kGm) std::memcpy(gm + g, &s.gmv, sizeof s.gmv);
+    };
+    // One epoch of a group into v (inlined; by reference: -Wpsabi again).
+    const auto epoch = [&](std::size_t j, std::size_t g, Group& s, V8& v) __attribute__((always_inline)) {
+      F8 zf;
+      V8 zv;
+      v = s.bias;
+      zv = GYROARRAY_LOAD_F(zw + j * ld + g);
+      v += s.sw * zv;
+      if constexpr (kWalk) {
+        zv = GYROARRAY_LOAD_F(zk + j * ld + g);
+        s.w = s.w + s.st * zv;
+        v += s.w;
+      }
+      if constexpr (kGm) {
+        zv = GYROARRAY_LOAD_F(zg + j * ld + g);
+        s.gmv = s.ph * s.gmv + s.dr * zv;
+        v += s.gmv;
+      }
+      v = v < lo ? lo : v;
+      v = hi < v ? hi : v;
+      if constexpr (kQ != 0) {
+        const V8 u = v * viq;
+        V8 k = (u + magic) - magic;              // nearest level (ties to even)
+        if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
+        v = k * vq;
+      }
+    };
+    // The stores of a group's epoch, cut to the rows that exist.
+    const auto store = [&](std::size_t j, std::size_t g, std::size_t rows, const V8& v)
+        __attribute__((always_inline)) {
+      double* __restrict xo = x + j * un + g;
       if (rows == 8) {
-        for (std::size_t j = 0; j < nb; ++j) {
-          epoch(j, v);
-          std::memcpy(x + j * un + g, &v, sizeof v);
+        std::memcpy(xo, &v, sizeof v);
+        return;
+      }
+      const char* src = reinterpret_cast<const char*>(&v);
+      std::size_t r = 0;
+      for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
+        if (rows - r >= piece) {
+          std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
+          r += piece;
         }
-      } else {  // the last group: cut to the rows that exist
+    };
+    // Two groups at a time where there are more than 8 rows left: two independent walk
+    // and Gauss-Markov recursions in flight instead of one (each step waits for the
+    // previous epoch's add).
+    std::size_t g = 0;
+    for (; g + 8 < un; g += 16) {
+      const std::size_t rows1 = std::min<std::size_t>(8, un - g - 8);
+      Group s0, s1;
+      load(g, s0);
+      load(g + 8, s1);
+      V8 v0, v1;
+      if (rows1 == 8) {
         for (std::size_t j = 0; j < nb; ++j) {
-          epoch(j, v);
-          double* __restrict xo = x + j * un + g;
-          const char* src = reinterpret_cast<const char*>(&v);
-          std::size_t r = 0;
-          for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
-            if (rows - r >= piece) {
-              std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
-              r += piece;
-            }
+          epoch(j, g, s0, v0);
+          epoch(j, g + 8, s1, v1);
+          std::memcpy(x + j * un + g, &v0, sizeof v0);
+          std::memcpy(x + j * un + g + 8, &v1, sizeof v1);
+        }
+      } else {
+        for (std::size_t j = 0; j < nb; ++j) {
+          epoch(j, g, s0, v0);
+          epoch(j, g + 8, s1, v1);
+          std::memcpy(x + j * un + g, &v0, sizeof v0);
+          store(j, g + 8, rows1, v1);
         }
       }
-      if constexpr (kWalk) std::memcpy(walk + g, &w, sizeof w);
-      if constexpr (kGm) std::memcpy(gm + g, &gmv, sizeof gmv);
+      save(g, s0);
+      save(g + 8, s1);
+    }
+    if (g < un) {
+      const std::size_t rows = un - g;
+      Group s0;
+      load(g, s0);
+      V8 v0;
+      for (std::size_t j = 0; j < nb; ++j) {
+        epoch(j, g, s0, v0);
+        store(j, g, rows, v0);
+      }
+      save(g, s0);
     }
 #undef GYROARRAY_LOAD_F
     return;
