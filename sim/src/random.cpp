@@ -14,9 +14,9 @@
 
 #include <gyroarray/core/errors.hpp>
 
-// The block generator is compiled twice (AVX2 and portable) and picked at load time.
-// Both produce the same bits: integer arithmetic, and float +, -, *, sqrt without
-// contraction (sim is compiled with -ffp-contract=off).
+// The block generator is compiled three times (AVX-512, AVX2 + FMA, baseline) and picked
+// at load time. All produce the same bits: integer arithmetic, and float +, -, *, sqrt and explicit
+// std::fma, without contraction (sim is compiled with -ffp-contract=off).
 #include "detail/target_clones.hpp"
 
 namespace gyroarray::sim {
@@ -38,7 +38,8 @@ inline float bits_float(std::uint32_t u) {
 }
 
 // Natural log of x in [2^-31, 1]: x = m 2^e with m in [sqrt(1/2), sqrt(2)), then a
-// degree-9 polynomial in (m - 1) (the Cephes logf coefficients); |rel. error| < 2e-7.
+// degree-9 polynomial in (m - 1) (the Cephes logf coefficients, Horner steps as fused
+// multiply-adds); |rel. error| < 2e-7.
 inline float log_unit(float x) {
   // Branch-free (integer masks) so the loop vectorises.
   const std::uint32_t b = float_bits(x);
@@ -49,19 +50,18 @@ inline float log_unit(float x) {
   const float z = m - 1.0f;
   const float z2 = z * z;
   float p = 7.0376836292e-2f;
-  p = p * z - 1.1514610310e-1f;
-  p = p * z + 1.1676998740e-1f;
-  p = p * z - 1.2420140846e-1f;
-  p = p * z + 1.4249322787e-1f;
-  p = p * z - 1.6668057665e-1f;
-  p = p * z + 2.0000714765e-1f;
-  p = p * z - 2.4999993993e-1f;
-  p = p * z + 3.3333331174e-1f;
+  p = std::fma(p, z, -1.1514610310e-1f);
+  p = std::fma(p, z, 1.1676998740e-1f);
+  p = std::fma(p, z, -1.2420140846e-1f);
+  p = std::fma(p, z, 1.4249322787e-1f);
+  p = std::fma(p, z, -1.6668057665e-1f);
+  p = std::fma(p, z, 2.0000714765e-1f);
+  p = std::fma(p, z, -2.4999993993e-1f);
+  p = std::fma(p, z, 3.3333331174e-1f);
   const float fe = static_cast<float>(e);
-  float y = p * z * z2;
-  y = y + fe * -2.12194440e-4f;
-  y = y - 0.5f * z2;
-  return (z + y) + fe * 0.693359375f;
+  float y = std::fma(fe, -2.12194440e-4f, p * z * z2);
+  y = std::fma(-0.5f, z2, y);
+  return std::fma(fe, 0.693359375f, z + y);
 }
 
 // Box-Muller: r = sqrt(-2 ln u1), u1 = (floor(a / 2) + 1) 2^-31 in (0, 1]; the angle is
@@ -77,13 +77,13 @@ inline void box_muller_one(std::uint32_t a, std::uint32_t b, float& z0, float& z
   const float t = (f - 0.5f) * 1.57079632679489662f;
   const float t2 = t * t;
   float s = -1.9515295891e-4f;
-  s = s * t2 + 8.3321608736e-3f;
-  s = s * t2 - 1.6666654611e-1f;
-  s = s * t2 * t + t;
+  s = std::fma(s, t2, 8.3321608736e-3f);
+  s = std::fma(s, t2, -1.6666654611e-1f);
+  s = std::fma(s * t2, t, t);
   float c = 2.443315711809948e-5f;
-  c = c * t2 - 1.388731625493765e-3f;
-  c = c * t2 + 4.166664568298827e-2f;
-  c = c * t2 * t2 - 0.5f * t2 + 1.0f;
+  c = std::fma(c, t2, -1.388731625493765e-3f);
+  c = std::fma(c, t2, 4.166664568298827e-2f);
+  c = std::fma(c * t2, t2, -0.5f * t2) + 1.0f;
   // Rotate (c, s) by quadrant * 90 deg with bit masks: swap for odd quadrants, then
   // flip the sign of x in quadrants 1, 2 and of y in quadrants 2, 3.
   const std::uint32_t swap = 0u - (quadrant & 1u);

@@ -112,6 +112,35 @@ TEST_CASE("random: Box-Muller extremes are finite and bounded by sqrt(-2 ln 2^-3
   CHECK(box_muller(0u, 0x20000000u)[0] == Approx(std::sqrt(62.0 * std::log(2.0))).epsilon(1e-5));
 }
 
+TEST_CASE("random: Box-Muller is within 4 float ulps of the double-precision formula",
+          "[sim][random]") {
+  // The method's inputs are u1 and the angle as rounded to float (docs/sim.md); from them
+  // on, double precision is the reference. Measured on these 2^22 pairs: at most 3.4
+  // units of 2^-24 relative where |z| > 0.1, 0.75 rms; |error| / r <= 1.7e-7 everywhere.
+  std::uint64_t x = 88172645463325252ull;
+  double max_rel = 0, max_abs = 0;
+  for (int i = 0; i < (1 << 22); ++i) {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    const auto a = static_cast<std::uint32_t>(x), b = static_cast<std::uint32_t>(x >> 32);
+    const auto z = box_muller(a, b);
+    const float u1 = (static_cast<float>(static_cast<std::int32_t>(a >> 1)) + 1.0f) * 4.656612873077392578125e-10f;
+    const float f = static_cast<float>(static_cast<std::int32_t>(b & 0x3FFFFFFFu)) * 9.3132257461547852e-10f;
+    const float t = (f - 0.5f) * 1.57079632679489662f;
+    const double r = std::sqrt(-2.0 * std::log(static_cast<double>(u1)));
+    const double angle = static_cast<double>(t) + static_cast<double>(b >> 30) * (M_PI / 2);
+    const double ref[2] = {r * std::cos(angle), r * std::sin(angle)};
+    for (int k = 0; k < 2; ++k) {
+      const double e = std::abs(static_cast<double>(z[static_cast<std::size_t>(k)]) - ref[k]);
+      max_abs = std::max(max_abs, e / std::max(r, 1e-3));
+      if (std::abs(ref[k]) > 0.1) max_rel = std::max(max_rel, e / std::abs(ref[k]) / std::ldexp(1.0, -24));
+    }
+  }
+  CHECK(max_rel < 4.0);
+  CHECK(max_abs < 2e-7);
+}
+
 TEST_CASE("random: 2^22 normals have mean 0, variance 1, skewness 0 and kurtosis 3 within CI",
           "[sim][random][statistics]") {
   const std::size_t n = std::size_t{1} << 22;

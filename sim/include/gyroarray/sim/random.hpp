@@ -7,9 +7,10 @@
 // counter = {block low, block high, trial, stream}, where block = index / 4. The four
 // 32-bit outputs (u0, u1, u2, u3) give four standard normals by Box-Muller: (u0, u1)
 // -> indices 4*block + 0, 1 and (u2, u3) -> 4*block + 2, 3 (formulas in docs/sim.md).
-// Normals are computed in single precision with polynomial log/sin/cos that use only
-// +, -, *, sqrt (correctly rounded in IEEE arithmetic), so the vectorised (AVX2) and the
-// portable code paths produce the same bits. Tails reach |z| = 6.55.
+// Normals are computed in single precision with polynomial log/sin/cos (Horner steps as
+// fused multiply-adds) that use only +, -, *, sqrt and fma (each correctly rounded in
+// IEEE arithmetic), so the vectorised (AVX-512, AVX2) and the portable code paths
+// produce the same bits. Tails reach |z| = 6.55.
 
 #include <array>
 #include <cstddef>
