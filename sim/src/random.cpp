@@ -94,12 +94,17 @@ inline void box_muller_one(std::uint32_t a, std::uint32_t b, float& z0, float& z
   z1 = r * bits_float(yb);
 }
 
-// Ten Philox rounds, in place, on n counters held as four word arrays (w0[i], w1[i],
-// w2[i], w3[i]) with the round keys k0s, k1s. Integer arithmetic only, so the SIMD
-// versions below give exactly the scalar result; they exist because compilers widen the
-// 32 x 32 -> 64-bit products to 64-bit multiplies, where one vpmuludq per half does it.
-using PhiloxRoundsFn = void (*)(std::uint32_t*, std::uint32_t*, std::uint32_t*, std::uint32_t*,
-                                std::size_t, const std::uint32_t*, const std::uint32_t*);
+// Ten Philox rounds on n counters held as four word arrays (in[0][i], .., in[3][i]),
+// with the round keys k0s, k1s, into out[0..3][i] (the same arrays for in place).
+// Integer arithmetic only, so the SIMD versions below give exactly the scalar result;
+// they exist because compilers widen the 32 x 32 -> 64-bit products to 64-bit
+// multiplies, where one vpmuludq per half does it.
+struct PhiloxIo {
+  const std::uint32_t* in[4];
+  std::uint32_t* out[4];
+};
+using PhiloxRoundsFn = void (*)(const PhiloxIo&, std::size_t, const std::uint32_t*,
+                                const std::uint32_t*);
 
 inline void philox_one(std::uint32_t& c0, std::uint32_t& c1, std::uint32_t& c2, std::uint32_t& c3,
                        const std::uint32_t* k0s, const std::uint32_t* k1s) {
@@ -117,11 +122,21 @@ inline void philox_one(std::uint32_t& c0, std::uint32_t& c1, std::uint32_t& c2, 
   }
 }
 
+// Counter i of io through the rounds, scalar.
+inline void philox_io_one(const PhiloxIo& io, std::size_t i, const std::uint32_t* k0s,
+                          const std::uint32_t* k1s) {
+  std::uint32_t c0 = io.in[0][i], c1 = io.in[1][i], c2 = io.in[2][i], c3 = io.in[3][i];
+  philox_one(c0, c1, c2, c3, k0s, k1s);
+  io.out[0][i] = c0;
+  io.out[1][i] = c1;
+  io.out[2][i] = c2;
+  io.out[3][i] = c3;
+}
+
 GYROARRAY_CLONES
-void philox_rounds_portable(std::uint32_t* __restrict w0, std::uint32_t* __restrict w1,
-                            std::uint32_t* __restrict w2, std::uint32_t* __restrict w3,
-                            std::size_t n, const std::uint32_t* k0s, const std::uint32_t* k1s) {
-  for (std::size_t i = 0; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+void philox_rounds_portable(const PhiloxIo& io, std::size_t n, const std::uint32_t* k0s,
+                            const std::uint32_t* k1s) {
+  for (std::size_t i = 0; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
 
 #if defined(__GNUC__) && defined(__x86_64__)
@@ -132,9 +147,9 @@ void philox_rounds_portable(std::uint32_t* __restrict w0, std::uint32_t* __restr
 #if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
-__attribute__((target("avx512f"))) void philox_rounds_avx512(
-    std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
-    const std::uint32_t* k0s, const std::uint32_t* k1s) {
+__attribute__((target("avx512f"))) void philox_rounds_avx512(const PhiloxIo& io, std::size_t n,
+                                                             const std::uint32_t* k0s,
+                                                             const std::uint32_t* k1s) {
   const __m512i m0 = _mm512_set1_epi64(kM0), m1 = _mm512_set1_epi64(kM1);
   const __mmask16 odd = 0xAAAA;
   std::size_t i = 0;
@@ -144,8 +159,8 @@ __attribute__((target("avx512f"))) void philox_rounds_avx512(
     // round's word as it stands, and its high half is one shift away. The high halves of
     // the 64-bit lanes carry garbage that nothing reads (vpmuludq ignores them, and xor
     // is lane-wise), so a round costs 4 multiplies, 4 shifts and 4 three-way xors.
-    const __m512i c0 = _mm512_loadu_si512(w0 + i), c1 = _mm512_loadu_si512(w1 + i);
-    const __m512i c2 = _mm512_loadu_si512(w2 + i), c3 = _mm512_loadu_si512(w3 + i);
+    const __m512i c0 = _mm512_loadu_si512(io.in[0] + i), c1 = _mm512_loadu_si512(io.in[1] + i);
+    const __m512i c2 = _mm512_loadu_si512(io.in[2] + i), c3 = _mm512_loadu_si512(io.in[3] + i);
     __m512i e0 = c0, o0 = _mm512_srli_epi64(c0, 32), e1 = c1, o1 = _mm512_srli_epi64(c1, 32);
     __m512i e2 = c2, o2 = _mm512_srli_epi64(c2, 32), e3 = c3, o3 = _mm512_srli_epi64(c3, 32);
     for (int r = 0; r < kRounds; ++r) {
@@ -163,24 +178,24 @@ __attribute__((target("avx512f"))) void philox_rounds_avx512(
       e3 = pe0;
       o3 = po0;
     }
-    _mm512_storeu_si512(w0 + i, _mm512_mask_blend_epi32(odd, e0, _mm512_slli_epi64(o0, 32)));
-    _mm512_storeu_si512(w1 + i, _mm512_mask_blend_epi32(odd, e1, _mm512_slli_epi64(o1, 32)));
-    _mm512_storeu_si512(w2 + i, _mm512_mask_blend_epi32(odd, e2, _mm512_slli_epi64(o2, 32)));
-    _mm512_storeu_si512(w3 + i, _mm512_mask_blend_epi32(odd, e3, _mm512_slli_epi64(o3, 32)));
+    _mm512_storeu_si512(io.out[0] + i, _mm512_mask_blend_epi32(odd, e0, _mm512_slli_epi64(o0, 32)));
+    _mm512_storeu_si512(io.out[1] + i, _mm512_mask_blend_epi32(odd, e1, _mm512_slli_epi64(o1, 32)));
+    _mm512_storeu_si512(io.out[2] + i, _mm512_mask_blend_epi32(odd, e2, _mm512_slli_epi64(o2, 32)));
+    _mm512_storeu_si512(io.out[3] + i, _mm512_mask_blend_epi32(odd, e3, _mm512_slli_epi64(o3, 32)));
   }
-  for (; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+  for (; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
 
-__attribute__((target("avx2"))) void philox_rounds_avx2(
-    std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3, std::size_t n,
-    const std::uint32_t* k0s, const std::uint32_t* k1s) {
+__attribute__((target("avx2"))) void philox_rounds_avx2(const PhiloxIo& io, std::size_t n,
+                                                        const std::uint32_t* k0s,
+                                                        const std::uint32_t* k1s) {
   const __m256i m0 = _mm256_set1_epi64x(kM0), m1 = _mm256_set1_epi64x(kM1);
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    __m256i c0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w0 + i));
-    __m256i c1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w1 + i));
-    __m256i c2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w2 + i));
-    __m256i c3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w3 + i));
+    __m256i c0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[0] + i));
+    __m256i c1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[1] + i));
+    __m256i c2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[2] + i));
+    __m256i c3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[3] + i));
     for (int r = 0; r < kRounds; ++r) {
       const __m256i pe0 = _mm256_mul_epu32(c0, m0);
       const __m256i po0 = _mm256_mul_epu32(_mm256_srli_epi64(c0, 32), m0);
@@ -195,12 +210,12 @@ __attribute__((target("avx2"))) void philox_rounds_avx2(
       c2 = _mm256_xor_si256(_mm256_xor_si256(hi0, c3), _mm256_set1_epi32(static_cast<int>(k1s[r])));
       c3 = lo0;
     }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w0 + i), c0);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w1 + i), c1);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w2 + i), c2);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(w3 + i), c3);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[0] + i), c0);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[1] + i), c1);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[2] + i), c2);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[3] + i), c3);
   }
-  for (; i < n; ++i) philox_one(w0[i], w1[i], w2[i], w3[i], k0s, k1s);
+  for (; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
 #pragma GCC diagnostic pop
 #endif
@@ -217,10 +232,14 @@ std::vector<std::pair<std::string, PhiloxRoundsFn>> available_kernels() {
   return k;
 }
 
+void philox_rounds(const PhiloxIo& io, std::size_t n, const std::uint32_t* k0s,
+                   const std::uint32_t* k1s) {
+  static const PhiloxRoundsFn best = available_kernels().front().second;
+  best(io, n, k0s, k1s);
+}
 void philox_rounds(std::uint32_t* w0, std::uint32_t* w1, std::uint32_t* w2, std::uint32_t* w3,
                    std::size_t n, const std::uint32_t* k0s, const std::uint32_t* k1s) {
-  static const PhiloxRoundsFn best = available_kernels().front().second;
-  best(w0, w1, w2, w3, n, k0s, k1s);
+  philox_rounds({{w0, w1, w2, w3}, {w0, w1, w2, w3}}, n, k0s, k1s);
 }
 
 void round_keys(std::uint32_t key0, std::uint32_t key1, std::uint32_t* k0s, std::uint32_t* k1s) {
@@ -278,6 +297,8 @@ void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t tria
   std::uint32_t k0s[kRounds], k1s[kRounds];
   round_keys(key0, key1, k0s, k1s);
   alignas(64) std::uint32_t w0[kMaxLanes], w1[kMaxLanes], w2[kMaxLanes], w3[kMaxLanes];
+  alignas(64) std::uint32_t c0[kMaxLanes], c1[kMaxLanes], c2[kMaxLanes], c3[kMaxLanes];
+  alignas(64) std::uint32_t lane_k[kMaxLanes];
   // kCopy floats of slack: rows are copied in whole 16-float chunks (see below).
   alignas(64) float z[4][kMaxLanes + kCopy] = {};
   for (std::size_t s0 = 0; s0 < nstreams; s0 += kMaxLanes) {
@@ -287,18 +308,26 @@ void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t tria
     // Whole chunks may run past the group into columns that are padding (ld) or that
     // belong to no later group (g < kMaxLanes only for the last group).
     const bool chunked = s0 + gcopy <= ld;
+    // The counters' constant words (trial, stream) and each lane's block offset are set
+    // once per group; a batch only adds its first block to the offsets (a vector loop
+    // over all lanes: the per-block loops of 30 streams ran half scalar).
+    for (std::size_t k = 0; k < step; ++k)
+      for (std::size_t l = 0; l < g; ++l) {
+        lane_k[k * g + l] = static_cast<std::uint32_t>(k);
+        c2[k * g + l] = trial;
+        c3[k * g + l] = streams[s0 + l];
+      }
     for (std::size_t b0 = 0; b0 < nblocks; b0 += step) {
       const std::size_t nbk = std::min(step, nblocks - b0), nl = nbk * g;
-      for (std::size_t k = 0; k < nbk; ++k) {
-        const std::uint64_t ctr = block0 + b0 + k;
-        for (std::size_t l = 0; l < g; ++l) {
-          w0[k * g + l] = static_cast<std::uint32_t>(ctr);
-          w1[k * g + l] = static_cast<std::uint32_t>(ctr >> 32);
-          w2[k * g + l] = trial;
-          w3[k * g + l] = streams[s0 + l];
-        }
+      const std::uint64_t first_block = block0 + b0;
+      const auto lo = static_cast<std::uint32_t>(first_block);
+      const auto hi = static_cast<std::uint32_t>(first_block >> 32);
+      for (std::size_t i = 0; i < nl; ++i) {
+        const std::uint32_t c = lo + lane_k[i];
+        c0[i] = c;
+        c1[i] = hi + (c < lo ? 1u : 0u);  // the carry into the high word
       }
-      philox_rounds(w0, w1, w2, w3, nl, k0s, k1s);
+      philox_rounds({{c0, c1, c2, c3}, {w0, w1, w2, w3}}, nl, k0s, k1s);
       for (std::size_t i = 0; i < nl; ++i) box_muller_one(w0[i], w1[i], z[0][i], z[1][i]);
       for (std::size_t i = 0; i < nl; ++i) box_muller_one(w2[i], w3[i], z[2][i], z[3][i]);
       const std::size_t first_idx = 4 * b0, end_idx = 4 * (b0 + nbk);
@@ -399,7 +428,7 @@ void philox_batch(const std::string& kernel, std::uint32_t* w0, std::uint32_t* w
   std::uint32_t k0s[kRounds], k1s[kRounds];
   round_keys(key[0], key[1], k0s, k1s);
   for (const auto& k : available_kernels())
-    if (k.first == kernel) return k.second(w0, w1, w2, w3, n, k0s, k1s);
+    if (k.first == kernel) return k.second({{w0, w1, w2, w3}, {w0, w1, w2, w3}}, n, k0s, k1s);
   throw InvalidInput("philox kernel '" + kernel + "' is not available on this CPU");
 }
 }  // namespace detail
