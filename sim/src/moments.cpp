@@ -17,32 +17,45 @@ GYROARRAY_CLONES
 void MomentAccumulator::add_block(const double* x, std::size_t n) {
   if (n == 0) return;
   // One pass of power sums about a shift K = x[0] (within a few sigma of the mean, so
-  // no cancellation to speak of), in eight fixed lanes (vectorisable, and the same
+  // no cancellation to speak of), in 16 fixed lanes (vectorisable, and the same
   // association on every machine); then converted to central sums and merged (Pebay).
-  // The lanes are a GCC vector of 8 doubles: element-wise operations only, so every
-  // clone (AVX-512, AVX2, baseline) associates exactly as the scalar lanes would.
+  // The lanes are two GCC vectors of 8 doubles (lanes 0-7 and 8-15): element-wise
+  // operations only, so every clone (AVX-512, AVX2, baseline) associates exactly as the
+  // scalar lanes would. Two sets rather than one: two independent chains of adds per
+  // sum (one set waits on the add latency).
   typedef double Lanes __attribute__((vector_size(64)));
   constexpr std::size_t kLanes = 8;
   const double K = x[0];
-  Lanes s1 = {}, s2 = {}, s3 = {}, s4 = {};
+  Lanes a1 = {}, a2 = {}, a3 = {}, a4 = {}, b1 = {}, b2 = {}, b3 = {}, b4 = {};
   const Lanes kv = {K, K, K, K, K, K, K, K};
   std::size_t i = 0;
-  for (; i + kLanes <= n; i += kLanes) {
-    Lanes v;
+  for (; i + 2 * kLanes <= n; i += 2 * kLanes) {
+    Lanes v, w;
     std::memcpy(&v, x + i, sizeof v);
-    const Lanes d = v - kv;
-    const Lanes d2 = d * d;
-    s1 += d;
-    s2 += d2;
-    s3 += d2 * d;
-    s4 += d2 * d2;
+    std::memcpy(&w, x + i + kLanes, sizeof w);
+    const Lanes d = v - kv, e = w - kv;
+    const Lanes d2 = d * d, e2 = e * e;
+    a1 += d;
+    a2 += d2;
+    a3 += d2 * d;
+    a4 += d2 * d2;
+    b1 += e;
+    b2 += e2;
+    b3 += e2 * e;
+    b4 += e2 * e2;
   }
   double c1 = 0.0, c2 = 0.0, c3 = 0.0, c4 = 0.0;
   for (std::size_t l = 0; l < kLanes; ++l) {
-    c1 += s1[l];
-    c2 += s2[l];
-    c3 += s3[l];
-    c4 += s4[l];
+    c1 += a1[l];
+    c2 += a2[l];
+    c3 += a3[l];
+    c4 += a4[l];
+  }
+  for (std::size_t l = 0; l < kLanes; ++l) {
+    c1 += b1[l];
+    c2 += b2[l];
+    c3 += b3[l];
+    c4 += b4[l];
   }
   for (; i < n; ++i) {
     const double d = x[i] - K;

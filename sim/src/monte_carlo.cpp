@@ -885,19 +885,37 @@ class MonteCarlo::Trial {
         for (std::size_t k = 0; k < nout; ++k) stats_.fused_histograms[i].add(ws.fused[i * kB + k]);
     }
     if (series_ && series_->first_epoch < 0) series_->first_epoch = ws.out_epoch[0];
-    for (int i = 0; i < d; ++i) {
-      const double* fi = &ws.fused[i * kB];
-      double a = angle_[static_cast<std::size_t>(i)];
-      if (series_) {
+    if (series_) {
+      for (int i = 0; i < d; ++i) {
+        const double* fi = &ws.fused[i * kB];
+        double a = angle_[static_cast<std::size_t>(i)];
         auto& out = series_->angle_error_deg[i];
         for (std::size_t k = 0; k < nout; ++k) {
           a += fi[k] * dt_;
           out.push_back(a);
         }
-      } else {
-        for (std::size_t k = 0; k < nout; ++k) a += fi[k] * dt_;
+        angle_[static_cast<std::size_t>(i)] = a;
       }
-      angle_[static_cast<std::size_t>(i)] = a;
+    } else if (d == 3) {
+      // The three axes' sums side by side (three independent chains of adds in flight
+      // rather than one after the other); each axis adds in the same order as before.
+      double a0 = angle_[0], a1 = angle_[1], a2 = angle_[2];
+      const double *f0 = &ws.fused[0], *f1 = &ws.fused[kB], *f2 = &ws.fused[2 * kB];
+      for (std::size_t k = 0; k < nout; ++k) {
+        a0 += f0[k] * dt_;
+        a1 += f1[k] * dt_;
+        a2 += f2[k] * dt_;
+      }
+      angle_[0] = a0;
+      angle_[1] = a1;
+      angle_[2] = a2;
+    } else {
+      for (int i = 0; i < d; ++i) {
+        const double* fi = &ws.fused[i * kB];
+        double a = angle_[static_cast<std::size_t>(i)];
+        for (std::size_t k = 0; k < nout; ++k) a += fi[k] * dt_;
+        angle_[static_cast<std::size_t>(i)] = a;
+      }
     }
     if (series_) {
       for (int r = 0; r < n; ++r)
