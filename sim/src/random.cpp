@@ -49,15 +49,14 @@ inline float log_unit(float x) {
   const float m = bits_float(mant | (0x3F800000u - (big << 23)));  // [sqrt(1/2), sqrt(2))
   const float z = m - 1.0f;
   const float z2 = z * z;
-  float p = 7.0376836292e-2f;
-  p = std::fma(p, z, -1.1514610310e-1f);
-  p = std::fma(p, z, 1.1676998740e-1f);
-  p = std::fma(p, z, -1.2420140846e-1f);
-  p = std::fma(p, z, 1.4249322787e-1f);
-  p = std::fma(p, z, -1.6668057665e-1f);
-  p = std::fma(p, z, 2.0000714765e-1f);
-  p = std::fma(p, z, -2.4999993993e-1f);
-  p = std::fma(p, z, 3.3333331174e-1f);
+  // Estrin's scheme: a chain 4 deep instead of Horner's 9.
+  const float z4 = z2 * z2;
+  const float q0 = std::fma(-2.4999993993e-1f, z, 3.3333331174e-1f);
+  const float q1 = std::fma(-1.6668057665e-1f, z, 2.0000714765e-1f);
+  const float q2 = std::fma(-1.2420140846e-1f, z, 1.4249322787e-1f);
+  const float q3 = std::fma(-1.1514610310e-1f, z, 1.1676998740e-1f);
+  const float p = std::fma(7.0376836292e-2f, z4 * z4,
+                           std::fma(std::fma(q3, z2, q2), z4, std::fma(q1, z2, q0)));
   const float fe = static_cast<float>(e);
   float y = std::fma(fe, -2.12194440e-4f, p * z * z2);
   y = std::fma(-0.5f, z2, y);
