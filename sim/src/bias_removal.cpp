@@ -26,21 +26,31 @@ std::size_t moving_average_block(std::size_t nb, int n, int M, bool centred, std
   const double inv_m = 1.0 / M;
   const auto un = static_cast<std::size_t>(n);
   std::size_t nout = 0;
+  // The ring slot e % M, the centred output's slot (e - h) % M and the phase of the
+  // exact recomputation (e + 1) % 16 M as counters: three 64-bit divisions per epoch had
+  // bound the loop on the divider.
+  const std::int64_t period = 16 * static_cast<std::int64_t>(M);
+  std::int64_t slot_k = e0 % M, mid_k = ((e0 - h) % M + M) % M, phase = (e0 + 1) % period;
   for (std::size_t j = 0; j < nb; ++j) {
     const std::int64_t e = e0 + static_cast<std::int64_t>(j);
     const double* __restrict xj = x + j * un;
-    double* __restrict slot = ring + static_cast<std::size_t>(e % M) * un;
+    double* __restrict slot = ring + static_cast<std::size_t>(slot_k) * un;
+    const std::int64_t mid = mid_k;
+    if (++slot_k == M) slot_k = 0;
+    if (++mid_k == M) mid_k = 0;
     for (int r = 0; r < n; ++r) {
       sum[r] += xj[r] - slot[r];
       slot[r] = xj[r];
     }
-    if ((e + 1) % (16 * static_cast<std::int64_t>(M)) == 0) {
+    const bool recompute = phase == 0;
+    if (++phase == period) phase = 0;
+    if (recompute) {
       for (int r = 0; r < n; ++r) sum[r] = 0.0;
       for (int k = 0; k < M; ++k)
         for (int r = 0; r < n; ++r) sum[r] += ring[static_cast<std::size_t>(k) * un + r];
     }
     if (e < M - 1) continue;
-    const double* __restrict src = centred ? ring + static_cast<std::size_t>((e - h) % M) * un : xj;
+    const double* __restrict src = centred ? ring + static_cast<std::size_t>(mid) * un : xj;
     double* __restrict yo = y + nout * un;
     for (int r = 0; r < n; ++r) yo[r] = src[r] - sum[r] * inv_m;
     out_epoch[nout++] = centred ? e - h : e;
