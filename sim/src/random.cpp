@@ -146,42 +146,63 @@ void philox_rounds_portable(const PhiloxIo& io, std::size_t n, const std::uint32
 #if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
+// The even and the odd 32-bit lanes go separately, each in the low half of a 64-bit lane
+// ("e" and "o"), where vpmuludq reads it: then a product's low half is the next round's
+// word as it stands, and its high half is one shift away. The high halves of the 64-bit
+// lanes carry garbage that nothing reads (vpmuludq ignores them, and xor is lane-wise),
+// so a round costs 4 multiplies, 4 shifts and 4 three-way xors. G chunks of 16
+// counters from i0 on go together: G independent chains of rounds in flight.
+template <std::size_t G>
+__attribute__((target("avx512f"), always_inline)) inline void philox_chunks_avx512(
+    const PhiloxIo& io, std::size_t i0, const std::uint32_t* k0s, const std::uint32_t* k1s) {
+  const __m512i m0 = _mm512_set1_epi64(kM0), m1 = _mm512_set1_epi64(kM1);
+  const __mmask16 odd = 0xAAAA;
+  __m512i e0[G], o0[G], e1[G], o1[G], e2[G], o2[G], e3[G], o3[G];
+  for (std::size_t c = 0; c < G; ++c) {
+    const std::size_t at = i0 + 16 * c;
+    const __m512i c0 = _mm512_loadu_si512(io.in[0] + at), c1 = _mm512_loadu_si512(io.in[1] + at);
+    const __m512i c2 = _mm512_loadu_si512(io.in[2] + at), c3 = _mm512_loadu_si512(io.in[3] + at);
+    e0[c] = c0;
+    o0[c] = _mm512_srli_epi64(c0, 32);
+    e1[c] = c1;
+    o1[c] = _mm512_srli_epi64(c1, 32);
+    e2[c] = c2;
+    o2[c] = _mm512_srli_epi64(c2, 32);
+    e3[c] = c3;
+    o3[c] = _mm512_srli_epi64(c3, 32);
+  }
+  for (int r = 0; r < kRounds; ++r) {
+    const __m512i k0 = _mm512_set1_epi32(static_cast<int>(k0s[r]));
+    const __m512i k1 = _mm512_set1_epi32(static_cast<int>(k1s[r]));
+    for (std::size_t c = 0; c < G; ++c) {
+      const __m512i pe0 = _mm512_mul_epu32(e0[c], m0), po0 = _mm512_mul_epu32(o0[c], m0);
+      const __m512i pe1 = _mm512_mul_epu32(e2[c], m1), po1 = _mm512_mul_epu32(o2[c], m1);
+      // 0x96: a ^ b ^ c.
+      e0[c] = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe1, 32), e1[c], k0, 0x96);
+      o0[c] = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po1, 32), o1[c], k0, 0x96);
+      e1[c] = pe1;
+      o1[c] = po1;
+      e2[c] = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe0, 32), e3[c], k1, 0x96);
+      o2[c] = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po0, 32), o3[c], k1, 0x96);
+      e3[c] = pe0;
+      o3[c] = po0;
+    }
+  }
+  for (std::size_t c = 0; c < G; ++c) {
+    const std::size_t at = i0 + 16 * c;
+    _mm512_storeu_si512(io.out[0] + at, _mm512_mask_blend_epi32(odd, e0[c], _mm512_slli_epi64(o0[c], 32)));
+    _mm512_storeu_si512(io.out[1] + at, _mm512_mask_blend_epi32(odd, e1[c], _mm512_slli_epi64(o1[c], 32)));
+    _mm512_storeu_si512(io.out[2] + at, _mm512_mask_blend_epi32(odd, e2[c], _mm512_slli_epi64(o2[c], 32)));
+    _mm512_storeu_si512(io.out[3] + at, _mm512_mask_blend_epi32(odd, e3[c], _mm512_slli_epi64(o3[c], 32)));
+  }
+}
+
 __attribute__((target("avx512f"))) void philox_rounds_avx512(const PhiloxIo& io, std::size_t n,
                                                              const std::uint32_t* k0s,
                                                              const std::uint32_t* k1s) {
-  const __m512i m0 = _mm512_set1_epi64(kM0), m1 = _mm512_set1_epi64(kM1);
-  const __mmask16 odd = 0xAAAA;
   std::size_t i = 0;
-  for (; i + 16 <= n; i += 16) {
-    // The even and the odd 32-bit lanes go separately, each in the low half of a 64-bit
-    // lane ("e" and "o"), where vpmuludq reads it: then a product's low half is the next
-    // round's word as it stands, and its high half is one shift away. The high halves of
-    // the 64-bit lanes carry garbage that nothing reads (vpmuludq ignores them, and xor
-    // is lane-wise), so a round costs 4 multiplies, 4 shifts and 4 three-way xors.
-    const __m512i c0 = _mm512_loadu_si512(io.in[0] + i), c1 = _mm512_loadu_si512(io.in[1] + i);
-    const __m512i c2 = _mm512_loadu_si512(io.in[2] + i), c3 = _mm512_loadu_si512(io.in[3] + i);
-    __m512i e0 = c0, o0 = _mm512_srli_epi64(c0, 32), e1 = c1, o1 = _mm512_srli_epi64(c1, 32);
-    __m512i e2 = c2, o2 = _mm512_srli_epi64(c2, 32), e3 = c3, o3 = _mm512_srli_epi64(c3, 32);
-    for (int r = 0; r < kRounds; ++r) {
-      const __m512i k0 = _mm512_set1_epi32(static_cast<int>(k0s[r]));
-      const __m512i k1 = _mm512_set1_epi32(static_cast<int>(k1s[r]));
-      const __m512i pe0 = _mm512_mul_epu32(e0, m0), po0 = _mm512_mul_epu32(o0, m0);
-      const __m512i pe1 = _mm512_mul_epu32(e2, m1), po1 = _mm512_mul_epu32(o2, m1);
-      // 0x96: a ^ b ^ c.
-      e0 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe1, 32), e1, k0, 0x96);
-      o0 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po1, 32), o1, k0, 0x96);
-      e1 = pe1;
-      o1 = po1;
-      e2 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(pe0, 32), e3, k1, 0x96);
-      o2 = _mm512_ternarylogic_epi32(_mm512_srli_epi64(po0, 32), o3, k1, 0x96);
-      e3 = pe0;
-      o3 = po0;
-    }
-    _mm512_storeu_si512(io.out[0] + i, _mm512_mask_blend_epi32(odd, e0, _mm512_slli_epi64(o0, 32)));
-    _mm512_storeu_si512(io.out[1] + i, _mm512_mask_blend_epi32(odd, e1, _mm512_slli_epi64(o1, 32)));
-    _mm512_storeu_si512(io.out[2] + i, _mm512_mask_blend_epi32(odd, e2, _mm512_slli_epi64(o2, 32)));
-    _mm512_storeu_si512(io.out[3] + i, _mm512_mask_blend_epi32(odd, e3, _mm512_slli_epi64(o3, 32)));
-  }
+  for (; i + 32 <= n; i += 32) philox_chunks_avx512<2>(io, i, k0s, k1s);
+  for (; i + 16 <= n; i += 16) philox_chunks_avx512<1>(io, i, k0s, k1s);
   for (; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
 
