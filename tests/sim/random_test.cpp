@@ -141,12 +141,20 @@ TEST_CASE("random: Box-Muller is within 4 float ulps of the double-precision for
   CHECK(max_abs < 2e-7);
 }
 
+namespace {
+// The first n normals of a stream, as doubles.
+std::vector<double> stream_normals(const StreamAddress& a, std::size_t n) {
+  std::vector<float> z(n);
+  fill_normals(a, 0, n, z.data());
+  return {z.begin(), z.end()};
+}
+double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+}  // namespace
+
 TEST_CASE("random: 2^22 normals have mean 0, variance 1, skewness 0 and kurtosis 3 within CI",
           "[sim][random][statistics]") {
   const std::size_t n = std::size_t{1} << 22;
-  std::vector<float> z(n);
-  fill_normals({5, 0, stream_id(StreamKind::kUser, 0, 0)}, 0, n, z.data());
-  std::vector<double> x(z.begin(), z.end());
+  const std::vector<double> x = stream_normals({5, 0, stream_id(StreamKind::kUser, 0, 0)}, n);
   MomentAccumulator acc;
   acc.add_block(x.data(), n);
   const Moments m = moments(acc);
@@ -162,32 +170,26 @@ TEST_CASE("random: 2^22 normals have mean 0, variance 1, skewness 0 and kurtosis
   // beyond 4.5 among those beyond 3.5 checks the shape of the far tail.
   for (double t : {1.0, 2.0, 3.0, 3.5, 4.0, 4.5}) {
     std::size_t tail = 0;
-    for (float v : z) tail += std::abs(v) > t;
+    for (double v : x) tail += std::abs(v) > t;
     const double p = std::erfc(t / std::sqrt(2.0));
     INFO("P(|z| > " << t << ")");
     CHECK(std::abs(static_cast<double>(tail) - p * nd) < k * std::sqrt(nd * p * (1 - p)));
   }
   std::size_t beyond_a = 0, beyond_b = 0;
-  for (float v : z) {
+  for (double v : x) {
     REQUIRE(std::isfinite(v));
-    beyond_a += std::abs(v) > 3.5f;
-    beyond_b += std::abs(v) > 4.5f;
+    beyond_a += std::abs(v) > 3.5;
+    beyond_b += std::abs(v) > 4.5;
   }
   const double q = std::erfc(4.5 / std::sqrt(2.0)) / std::erfc(3.5 / std::sqrt(2.0));
   const double na = static_cast<double>(beyond_a);
   CHECK(std::abs(static_cast<double>(beyond_b) - q * na) < k * std::sqrt(na * q * (1 - q)));
 }
 
-namespace {
-double normal_cdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
-}  // namespace
-
 TEST_CASE("random: 2^22 normals pass Kolmogorov-Smirnov and a 200-bin chi-square against N(0, 1)",
           "[sim][random][statistics]") {
   const std::size_t n = std::size_t{1} << 22;
-  std::vector<float> z(n);
-  fill_normals({11, 3, stream_id(StreamKind::kUser, 2, 1)}, 0, n, z.data());
-  std::vector<double> x(z.begin(), z.end());
+  std::vector<double> x = stream_normals({11, 3, stream_id(StreamKind::kUser, 2, 1)}, n);
   std::sort(x.begin(), x.end());
   const double nd = static_cast<double>(n);
   double d = 0;
