@@ -23,6 +23,7 @@
 #include "detail/fusion_engine.hpp"
 #include "detail/detection.hpp"
 #include "detail/faults.hpp"
+#include "detail/line_allocator.hpp"
 #include "detail/target_clones.hpp"
 
 namespace gyroarray::sim {
@@ -500,16 +501,18 @@ TrialStats TrialSet::fold() const {
 
 // ------------------------------------------------------------------------- MonteCarlo
 
+// The block buffers the kernels stream through start on cache lines
+// (sim/src/detail/line_allocator.hpp: from malloc, every 64-byte access straddled two).
 struct MonteCarlo::Workspace {
   std::vector<float> z;                  // one stream's normals for a block
-  std::vector<double> x;                 // [epoch][row] measurements (white noise first)
+  detail::LineVector<double> x;          // [epoch][row] measurements (white noise first)
   std::vector<double> zc;                // [epoch][row] correlated-noise inputs
-  std::vector<float> zw, zk, zg;         // [row][epoch] white, walk, GM normals
+  detail::LineVector<float> zw, zk, zg;  // [epoch][row] white, walk, GM normals
   std::vector<double> common;            // [epoch]
   std::optional<BiasRemover> remover;    // bias removal of the processed rows
-  std::vector<double> y;                 // [row][out] processed measurements
-  std::vector<double> yem;               // [out][row] the same, epoch-major
-  std::vector<double> fused;             // [axis][out] fused error
+  detail::LineVector<double> y;          // [row][out] processed measurements
+  detail::LineVector<double> yem;        // [out][row] the same, epoch-major
+  detail::LineVector<double> fused;      // [axis][out] fused error
   std::vector<double> w_out;             // [out][axis] true rate at output epochs
   std::vector<std::int64_t> out_epoch;
   // per-trial state
