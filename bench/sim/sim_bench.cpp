@@ -25,7 +25,7 @@ geometry::SensorArray triads(int count, double sigma_dps) {
 
 // The benchmark pipeline: white noise + bias walk + quantization + causal moving-average
 // de-biasing + WLS fusion + streaming statistics, 10 triads at 100 Hz.
-sim::SimOptions pipeline_options(std::int64_t trials, int threads) {
+sim::SimOptions pipeline_options(std::int64_t trials, int threads, int window = 101) {
   sim::SimOptions o;
   o.rate_hz = 100.0;
   o.duration_s = 600.0;
@@ -34,18 +34,17 @@ sim::SimOptions pipeline_options(std::int64_t trials, int threads) {
   o.errors.bias_walk_dps_rt_s = 1e-4;
   o.quantization = sim::Quantization::kRound;
   o.bias_method = sim::BiasMethod::kMovingAverageCausal;
-  o.window = 101;
+  o.window = window;
   // One trial per reduction chunk, so that 2 * threads trials keep every thread busy
   // (OpenMP shares out chunks; with the default 16 the 2-thread case ran on one core).
   o.trials_per_chunk = 1;
   return o;
 }
 
-void BM_Pipeline(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(0));
+void run_pipeline(benchmark::State& state, int threads, int window) {
   const std::int64_t trials = 2 * threads;
   const geometry::SensorArray array = triads(10, 0.04);
-  const sim::MonteCarlo mc(array, pipeline_options(trials, threads));
+  const sim::MonteCarlo mc(array, pipeline_options(trials, threads, window));
   for (auto _ : state) {
     sim::TrialSet set = mc.run(0, trials);
     benchmark::DoNotOptimize(set);
@@ -58,8 +57,17 @@ void BM_Pipeline(benchmark::State& state) {
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["threads"] = threads;
 }
+
+void BM_Pipeline(benchmark::State& state) { run_pipeline(state, static_cast<int>(state.range(0)), 101); }
+void BM_PipelineM1000(benchmark::State& state) {
+  run_pipeline(state, static_cast<int>(state.range(0)), 1000);
+}
 // Wall time (ns_per_sample: the array's throughput; ns_per_sample_core: per core).
 BENCHMARK(BM_Pipeline)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// The same with the whole-command comparison's trailing average of M = 1000 points
+// (scripts/bench_mc_numpy.py, issue 17): its ring of 1000 epochs (240 KB for 30 rows)
+// lives in L2 where the M = 101 one fits in L1.
+BENCHMARK(BM_PipelineM1000)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond);
 // Process CPU time of all threads: ns_per_sample is then the cost per core, independent
 // of other load on the machine; equal for 1 and 2 threads means no parallel overhead.
 BENCHMARK(BM_Pipeline)->Name("BM_PipelineCpu")->Arg(1)->Arg(2)->MeasureProcessCPUTime()
