@@ -130,27 +130,13 @@ __attribute__((always_inline)) inline void compose_rows_impl(
         std::memcpy(xo, &v, sizeof v);
         return;
       }
-      // The pieces by shuffles of v, not through a copy of v in memory (a stack copy and
-      // reloads: 6 % of this kernel).
-      typedef double V4 __attribute__((vector_size(4 * sizeof(double))));
-      typedef double V2 __attribute__((vector_size(2 * sizeof(double))));
-      const V4 lo4 = __builtin_shufflevector(v, v, 0, 1, 2, 3);
-      const V4 hi4 = __builtin_shufflevector(v, v, 4, 5, 6, 7);
-      V4 rest4 = lo4;
-      if (rows >= 4) {
-        std::memcpy(xo, &lo4, sizeof lo4);
-        rest4 = hi4;
-        xo += 4;
-      }
-      const V2 lo2 = __builtin_shufflevector(rest4, rest4, 0, 1);
-      const V2 hi2 = __builtin_shufflevector(rest4, rest4, 2, 3);
-      V2 rest2 = lo2;
-      if (rows & 2) {
-        std::memcpy(xo, &lo2, sizeof lo2);
-        rest2 = hi2;
-        xo += 2;
-      }
-      if (rows & 1) *xo = rest2[0];
+      const char* src = reinterpret_cast<const char*>(&v);
+      std::size_t r = 0;
+      for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
+        if (rows - r >= piece) {
+          std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
+          r += piece;
+        }
     };
     // Two groups at a time where there are more than 8 rows left: two independent walk
     // and Gauss-Markov recursions in flight instead of one (each step waits for the
