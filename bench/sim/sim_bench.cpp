@@ -3,6 +3,7 @@
 //   sim_bench --benchmark_filter=Allan       Allan deviation at every octave tau
 #include <benchmark/benchmark.h>
 
+#include <string>
 #include <vector>
 
 #include <gyroarray/geometry/platform.hpp>
@@ -72,6 +73,29 @@ BENCHMARK(BM_PipelineM1000)->Arg(1)->UseRealTime()->Unit(benchmark::kMillisecond
 // of other load on the machine; equal for 1 and 2 threads means no parallel overhead.
 BENCHMARK(BM_Pipeline)->Name("BM_PipelineCpu")->Arg(1)->Arg(2)->MeasureProcessCPUTime()
     ->Unit(benchmark::kMillisecond);
+
+// The Philox round kernels this CPU can run (sim::detail::philox_kernels(): "avx512",
+// "avx2", "portable"), each on batches of 256 counters in place; the engine uses the
+// first. ns per counter (four 32-bit words).
+void BM_PhiloxKernel(benchmark::State& state) {
+  const std::vector<std::string> kernels = sim::detail::philox_kernels();
+  const auto index = static_cast<std::size_t>(state.range(0));
+  if (index >= kernels.size()) {
+    state.SkipWithError("this CPU has fewer Philox kernels");
+    return;
+  }
+  state.SetLabel(kernels[index]);
+  constexpr std::size_t kN = 256;
+  std::vector<std::uint32_t> w0(kN), w1(kN), w2(kN), w3(kN);
+  for (std::size_t i = 0; i < kN; ++i) w0[i] = static_cast<std::uint32_t>(i);
+  for (auto _ : state) {
+    sim::detail::philox_batch(kernels[index], w0.data(), w1.data(), w2.data(), w3.data(), kN, {7, 9});
+    benchmark::DoNotOptimize(w0.data());
+  }
+  state.counters["ns_per_counter"] = benchmark::Counter(
+      static_cast<double>(kN), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_PhiloxKernel)->DenseRange(0, 2);
 
 void BM_Normals(benchmark::State& state) {
   std::vector<float> z(4096);

@@ -206,34 +206,46 @@ __attribute__((target("avx512f"))) void philox_rounds_avx512(const PhiloxIo& io,
   for (; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
 
+// The same split lanes in AVX2, 8 counters at a time: without a three-way xor a round
+// costs 4 multiplies, 4 shifts and 8 xors (the blended version took 4 multiplies, 6
+// shifts, 4 blends and 4 xors: 3.33 -> 2.97 ns per counter, BM_PhiloxKernel/1 forced on
+// the Zen 5 build machine). Two chunks side by side were slower here (3.10 ns: AVX2 has
+// 16 registers, and two chunks' 16 state vectors fill them).
 __attribute__((target("avx2"))) void philox_rounds_avx2(const PhiloxIo& io, std::size_t n,
                                                         const std::uint32_t* k0s,
                                                         const std::uint32_t* k1s) {
   const __m256i m0 = _mm256_set1_epi64x(kM0), m1 = _mm256_set1_epi64x(kM1);
   std::size_t i = 0;
   for (; i + 8 <= n; i += 8) {
-    __m256i c0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[0] + i));
-    __m256i c1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[1] + i));
-    __m256i c2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[2] + i));
-    __m256i c3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[3] + i));
+    __m256i e0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[0] + i));
+    __m256i e1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[1] + i));
+    __m256i e2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[2] + i));
+    __m256i e3 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(io.in[3] + i));
+    __m256i o0 = _mm256_srli_epi64(e0, 32), o1 = _mm256_srli_epi64(e1, 32);
+    __m256i o2 = _mm256_srli_epi64(e2, 32), o3 = _mm256_srli_epi64(e3, 32);
     for (int r = 0; r < kRounds; ++r) {
-      const __m256i pe0 = _mm256_mul_epu32(c0, m0);
-      const __m256i po0 = _mm256_mul_epu32(_mm256_srli_epi64(c0, 32), m0);
-      const __m256i pe1 = _mm256_mul_epu32(c2, m1);
-      const __m256i po1 = _mm256_mul_epu32(_mm256_srli_epi64(c2, 32), m1);
-      const __m256i hi0 = _mm256_blend_epi32(_mm256_srli_epi64(pe0, 32), po0, 0xAA);
-      const __m256i lo0 = _mm256_blend_epi32(pe0, _mm256_slli_epi64(po0, 32), 0xAA);
-      const __m256i hi1 = _mm256_blend_epi32(_mm256_srli_epi64(pe1, 32), po1, 0xAA);
-      const __m256i lo1 = _mm256_blend_epi32(pe1, _mm256_slli_epi64(po1, 32), 0xAA);
-      c0 = _mm256_xor_si256(_mm256_xor_si256(hi1, c1), _mm256_set1_epi32(static_cast<int>(k0s[r])));
-      c1 = lo1;
-      c2 = _mm256_xor_si256(_mm256_xor_si256(hi0, c3), _mm256_set1_epi32(static_cast<int>(k1s[r])));
-      c3 = lo0;
+      const __m256i k0 = _mm256_set1_epi32(static_cast<int>(k0s[r]));
+      const __m256i k1 = _mm256_set1_epi32(static_cast<int>(k1s[r]));
+      const __m256i pe0 = _mm256_mul_epu32(e0, m0), po0 = _mm256_mul_epu32(o0, m0);
+      const __m256i pe1 = _mm256_mul_epu32(e2, m1), po1 = _mm256_mul_epu32(o2, m1);
+      e0 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pe1, 32), e1), k0);
+      o0 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(po1, 32), o1), k0);
+      e1 = pe1;
+      o1 = po1;
+      e2 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(pe0, 32), e3), k1);
+      o2 = _mm256_xor_si256(_mm256_xor_si256(_mm256_srli_epi64(po0, 32), o3), k1);
+      e3 = pe0;
+      o3 = po0;
     }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[0] + i), c0);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[1] + i), c1);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[2] + i), c2);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[3] + i), c3);
+    // Even 32-bit lanes from the low halves of e, odd ones from those of o.
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[0] + i),
+                        _mm256_blend_epi32(e0, _mm256_slli_epi64(o0, 32), 0xAA));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[1] + i),
+                        _mm256_blend_epi32(e1, _mm256_slli_epi64(o1, 32), 0xAA));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[2] + i),
+                        _mm256_blend_epi32(e2, _mm256_slli_epi64(o2, 32), 0xAA));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(io.out[3] + i),
+                        _mm256_blend_epi32(e3, _mm256_slli_epi64(o3, 32), 0xAA));
   }
   for (; i < n; ++i) philox_io_one(io, i, k0s, k1s);
 }
