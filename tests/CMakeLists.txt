@@ -1,6 +1,9 @@
-# gyroarray_add_tests(<name> SOURCES ... DEPS ...): one Catch2 executable per module,
-# registered twice with ctest: <name> runs every case not tagged [slow], <name>_slow runs
-# the [slow] cases (label "slow"). The sanitizer build runs `ctest -LE slow`.
+# gyroarray_add_tests(<name> SOURCES ... DEPS ... [COST s] [SLOW_COST s]): one Catch2
+# executable per module, registered twice with ctest: <name> runs every case not tagged
+# [slow], <name>_slow runs the [slow] cases (label "slow"). The sanitizer build runs
+# `ctest -L fast`. COST and SLOW_COST are the entries' measured seconds (fast: under the
+# sanitizers; slow: Release), so that a fresh build's ctest, which has no timings of its
+# own yet, starts the longest first instead of last (README, "Tests").
 # Catch2's main() is compiled once (it takes as long as a large test file) and linked
 # into every test executable.
 add_library(gyroarray_catch_main STATIC ${PROJECT_SOURCE_DIR}/tests/support/catch_main.cpp)
@@ -23,21 +26,29 @@ function(gyroarray_sources_have out pattern)
 endfunction()
 
 function(gyroarray_add_tests name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "" "COST;SLOW_COST" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE gyroarray_catch_main ${T_DEPS} gyroarray_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     GYROARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GYROARRAY_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-  add_test(NAME ${name} COMMAND ${name} "~[slow]~[real]" --order decl --warn NoTests)
+  # Hidden cases ([.], reports that print tables for the docs) run only by name: a filter
+  # made only of exclusions would otherwise select them too.
+  add_test(NAME ${name} COMMAND ${name} "~[slow]~[real]~[.]" --order decl --warn NoTests)
   set_tests_properties(${name} PROPERTIES LABELS fast)
+  if(T_COST)
+    set_tests_properties(${name} PROPERTIES COST ${T_COST})
+  endif()
   # Register the slow half only when some source has a [slow] case (so no ctest entry
   # ever runs zero test cases); --warn NoTests makes an empty match a failure.
   gyroarray_sources_have(has_slow "\\[slow\\]" ${T_SOURCES})
   if(has_slow)
-    add_test(NAME ${name}_slow COMMAND ${name} "[slow]~[real]" --order decl --warn NoTests)
+    add_test(NAME ${name}_slow COMMAND ${name} "[slow]~[real]~[.]" --order decl --warn NoTests)
     set_tests_properties(${name}_slow PROPERTIES LABELS slow)
+    if(T_SLOW_COST)
+      set_tests_properties(${name}_slow PROPERTIES COST ${T_SLOW_COST})
+    endif()
   endif()
   # The cases that read the real recording ([real]): their own entry, reported as
   # Skipped (exit 77) when ../shared/data is absent.
@@ -70,11 +81,11 @@ if(Python3_EXECUTABLE AND TARGET gyroarray)
   add_test(NAME plot_fdi_script
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/plot_fdi_test.sh $<TARGET_FILE:gyroarray>
                    ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_fdi)
-  set_tests_properties(plot_fdi_script PROPERTIES LABELS scripts TIMEOUT 120)
+  set_tests_properties(plot_fdi_script PROPERTIES LABELS scripts TIMEOUT 120 COST 7)
   add_test(NAME plot_study_script
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/plot_study_test.sh $<TARGET_FILE:gyroarray>
                    ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_study)
-  set_tests_properties(plot_study_script PROPERTIES LABELS scripts TIMEOUT 120)
+  set_tests_properties(plot_study_script PROPERTIES LABELS scripts TIMEOUT 120 COST 18)
 endif()
 
 # A downstream project builds against the installed package (examples/downstream).
@@ -82,7 +93,7 @@ if(GYROARRAY_INSTALL AND TARGET gyroarray)
   add_test(NAME downstream_install
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/downstream_test.sh ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/downstream)
-  set_tests_properties(downstream_install PROPERTIES LABELS install TIMEOUT 600)
+  set_tests_properties(downstream_install PROPERTIES LABELS install TIMEOUT 600 COST 11)
 endif()
 
 # One HDF5 per process: executables link the static archives (GYROARRAY_HDF5_STATIC), and
@@ -99,7 +110,7 @@ endif()
 if(TARGET gyroarray)
   add_test(NAME cli_cases COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/cli_cases.sh $<TARGET_FILE:gyroarray>
                                   ${CMAKE_CURRENT_BINARY_DIR}/cli_cases ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli_cases PROPERTIES LABELS fast TIMEOUT 300)
+  set_tests_properties(cli_cases PROPERTIES LABELS fast TIMEOUT 300 COST 14)
 endif()
 
 # The Python module against the command line (pytest, python/tests).

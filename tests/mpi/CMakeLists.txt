@@ -40,7 +40,7 @@ if(GYROARRAY_MPI)
   foreach(mode stall signal)
     add_test(NAME mpi_${mode} COMMAND bash ${driver} ${mode} ${stall})
     set_tests_properties(mpi_${mode} PROPERTIES LABELS mpi FIXTURES_REQUIRED mpi_stall_reference
-                         TIMEOUT 120 RESOURCE_LOCK mpi_cores)
+                         TIMEOUT 120 RESOURCE_LOCK mpi_cores COST 16)
   endforeach()
   set_tests_properties(mpi_reference mpi_identical_np1 mpi_identical_np2 mpi_identical_np3
                        mpi_fault_and_resume mpi_stall_reference mpi_stall mpi_signal
