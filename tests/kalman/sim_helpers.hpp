@@ -1,10 +1,11 @@
 #pragma once
 // Test-only helpers: standard arrays, a truth simulator driven by std::mt19937_64 and
-// std::normal_distribution, and an overlapping Allan-variance estimator.
+// std::normal_distribution, and an overlapping Allan-variance estimator. Their bodies are
+// in sim_helpers.cpp, compiled once for the seven test files that use them (inline here
+// they cost each of those files about 3.5 s of compilation: the eigen solver, the LLT and
+// the expressions instantiated again in every one).
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -16,89 +17,33 @@ namespace gyroarray::kalman::testing {
 
 /// Six single-axis gyros on the face normals of a dodecahedron (one per antipodal pair):
 /// H^T H = 2 I (tight frame, REFERENCE.md section 2).
-inline Eigen::MatrixXd dodecahedron_H() {
-  const double phi = (1.0 + std::sqrt(5.0)) / 2.0;
-  Eigen::MatrixXd H(6, 3);
-  H << 0, 1, phi, 0, -1, phi, 1, phi, 0, -1, phi, 0, phi, 0, 1, -phi, 0, 1;
-  H.rowwise().normalize();
-  return H;
-}
+Eigen::MatrixXd dodecahedron_H();
 
-inline Eigen::MatrixXd diag_R(const Eigen::VectorXd& sigma_dps) {
-  return sigma_dps.cwiseAbs2().asDiagonal();
-}
+Eigen::MatrixXd diag_R(const Eigen::VectorXd& sigma_dps);
 
 /// Dense SPD covariance with correlation rho^|i-j| (Kac-Murdock-Szego).
-inline Eigen::MatrixXd kms_R(const Eigen::VectorXd& sigma_dps, double rho) {
-  const Eigen::Index n = sigma_dps.size();
-  Eigen::MatrixXd R(n, n);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < n; ++j)
-      R(i, j) = sigma_dps(i) * sigma_dps(j) * std::pow(rho, std::abs(static_cast<double>(i - j)));
-  return R;
-}
+Eigen::MatrixXd kms_R(const Eigen::VectorXd& sigma_dps, double rho);
 
 /// Symmetric square root of a PSD matrix (negative round-off eigenvalues clamped).
-inline Eigen::MatrixXd psd_sqrt(const Eigen::MatrixXd& S) {
-  if (S.rows() == 0) return S;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
-  return es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
-         es.eigenvectors().transpose();
-}
+Eigen::MatrixXd psd_sqrt(const Eigen::MatrixXd& S);
 
 /// Draw N(0, S) with a given square root.
-inline Eigen::VectorXd draw(const Eigen::MatrixXd& S_sqrt, std::mt19937_64& rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  Eigen::VectorXd u(S_sqrt.cols());
-  for (Eigen::Index i = 0; i < u.size(); ++i) u(i) = nd(rng);
-  return S_sqrt * u;
-}
+Eigen::VectorXd draw(const Eigen::MatrixXd& S_sqrt, std::mt19937_64& rng);
 
 /// Simulates the truth of an ArrayModel: full state x (rate part overwritten by the given
 /// deterministic rate unless truth.rate_process), measurements m = H w + C_bias x + v.
 class TruthSim {
  public:
   TruthSim(const ArrayModel& model, const TruthNoise& truth, std::uint64_t seed,
-           const Eigen::VectorXd& x0 = Eigen::VectorXd())
-      : model_(model), truth_(truth), rng_(seed) {
-    const int nx = model.layout.n_states;
-    x_ = x0.size() == nx ? x0 : Eigen::VectorXd::Zero(nx);
-    Eigen::VectorXd keep(nx);
-    for (int s = 0; s < nx; ++s) {
-      const StateKind k = model.layout.kind[static_cast<std::size_t>(s)];
-      const bool on = (k == StateKind::kRate || k == StateKind::kAcceleration)
-                          ? truth.rate_process
-                          : (k == StateKind::kBiasRandomWalk ? truth.bias_random_walk
-                                                             : truth.bias_gauss_markov);
-      keep(s) = on ? 1.0 : 0.0;
-    }
-    Q_sqrt_ = psd_sqrt(keep.asDiagonal() * model.Qd * keep.asDiagonal());
-    R_sqrt_ = truth.measurement ? Eigen::MatrixXd(model.R_dps2.llt().matrixL())
-                                : Eigen::MatrixXd::Zero(model.R_dps2.rows(), model.R_dps2.cols());
-    w_ = Eigen::VectorXd::Zero(model.layout.n_axes);
-  }
+           const Eigen::VectorXd& x0 = Eigen::VectorXd());
 
   /// Next sample (the first call does not propagate). w_dps is used as the true rate
   /// unless truth.rate_process (then the model's rate state is the truth).
-  const Eigen::VectorXd& measure(const Eigen::VectorXd& w_dps) {
-    if (started_) x_ = model_.Phi * x_ + draw(Q_sqrt_, rng_);
-    started_ = true;
-    const int r0 = model_.layout.rate_offset;
-    if (truth_.rate_process && r0 >= 0) {
-      w_ = x_.segment(r0, model_.layout.n_axes);
-    } else {
-      w_ = w_dps;
-      if (r0 >= 0) x_.segment(r0, model_.layout.n_axes) = w_dps;
-      if (model_.layout.acc_offset >= 0)
-        x_.segment(model_.layout.acc_offset, model_.layout.n_axes).setZero();
-    }
-    m_ = model_.H * w_ + model_.C_bias * x_ + draw(R_sqrt_, rng_);
-    return m_;
-  }
+  const Eigen::VectorXd& measure(const Eigen::VectorXd& w_dps);
   const Eigen::VectorXd& x() const { return x_; }
   const Eigen::VectorXd& true_rate() const { return w_; }
   /// What the fused rate estimates: w + common-mode term.
-  Eigen::VectorXd reference() const { return w_ + common_mode_dps(model_, x_); }
+  Eigen::VectorXd reference() const;
   std::mt19937_64& rng() { return rng_; }
 
  private:
@@ -113,19 +58,6 @@ class TruthSim {
 /// Overlapping Allan variance estimate at cluster size m (IEEE Std 952 / Riley, NIST
 /// SP 1065, eq. 11): 1/(2 m^2 (N - 2m + 1)) sum_k (X_{k+2m} - 2 X_{k+m} + X_k)^2 with X the
 /// running sum of y (long double accumulation).
-inline double overlapping_avar(const std::vector<double>& y, std::int64_t m) {
-  const std::int64_t N = static_cast<std::int64_t>(y.size());
-  std::vector<long double> X(static_cast<std::size_t>(N) + 1, 0.0L);
-  for (std::int64_t k = 0; k < N; ++k)
-    X[static_cast<std::size_t>(k) + 1] = X[static_cast<std::size_t>(k)] + y[static_cast<std::size_t>(k)];
-  long double acc = 0.0L;
-  const std::int64_t terms = N - 2 * m + 1;
-  for (std::int64_t k = 0; k < terms; ++k) {
-    const long double dlt = X[static_cast<std::size_t>(k + 2 * m)] -
-                            2.0L * X[static_cast<std::size_t>(k + m)] + X[static_cast<std::size_t>(k)];
-    acc += dlt * dlt;
-  }
-  return static_cast<double>(acc / (2.0L * m * m * terms));
-}
+double overlapping_avar(const std::vector<double>& y, std::int64_t m);
 
 }  // namespace gyroarray::kalman::testing
