@@ -28,6 +28,12 @@ endfunction()
 function(gyroarray_add_tests name)
   cmake_parse_arguments(T "" "COST;SLOW_COST" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  # Test files compiled four to a unit (CMake's unity build): most of a test file's
+  # compilation is instantiating the same Catch2 and Eigen templates as its neighbours,
+  # so grouping them cuts the test executables' compile time from 349 to 195 s of CPU
+  # (228 -> 148 s on 2 cores, Release, 2026-12-24). File-local helpers therefore need
+  # distinct names across the files of a test executable.
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
   target_link_libraries(${name} PRIVATE gyroarray_catch_main ${T_DEPS} gyroarray_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE

@@ -27,8 +27,8 @@ using gyroarray::recorded::testing::TempDir;
 
 namespace {
 
-constexpr double kRateHz = 50.0;
-constexpr double kQ = 1.0 / 14.375;  // ITG-3200 LSB [deg/s]
+constexpr double kCharRateHz = 50.0;
+constexpr double kCharQ = 1.0 / 14.375;  // ITG-3200 LSB [deg/s]
 
 /// Two static triads with per-axis white noise and turn-on biases, one recorded trial.
 struct Simulated {
@@ -43,13 +43,13 @@ Simulated simulate_two_triads(double duration_s) {
   for (int i = 0; i < 2; ++i)
     sensors.push_back(geometry::triad_from_rotation(Eigen::Matrix3d::Identity(), fmt::format("gyro {}", i + 1)));
   sim::SimOptions o;
-  o.rate_hz = kRateHz;
+  o.rate_hz = kCharRateHz;
   o.duration_s = duration_s;
   o.trials = 1;
   o.seed = 20261212;
   o.threads = 1;
   o.quantization = sim::Quantization::kRound;
-  o.quant_step_dps = kQ;
+  o.quant_step_dps = kCharQ;
   o.record_trials = 1;
   for (int i = 0; i < 2; ++i)
     for (int a = 0; a < 3; ++a) {
@@ -63,14 +63,14 @@ Simulated simulate_two_triads(double duration_s) {
 }
 
 /// Razor lines of sensor `i`: time [ms], accel, mag (fixed), gyro xyz.
-std::string razor_text(const sim::TimeSeries& ts, int sensor) {
+std::string razor_text_of_series(const sim::TimeSeries& ts, int sensor) {
   std::string text;
   const auto& x = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor)];
   const auto& y = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor + 1)];
   const auto& z = ts.channel_error_dps[static_cast<std::size_t>(3 * sensor + 2)];
   for (std::size_t k = 0; k < x.size(); ++k)
     text += fmt::format("{:.1f},3,-5,256,210,-95,402,{:.6f},{:.6f},{:.6f}\n",
-                        1000.0 * static_cast<double>(k) / kRateHz, x[k], y[k], z[k]);
+                        1000.0 * static_cast<double>(k) / kCharRateHz, x[k], y[k], z[k]);
   return text;
 }
 
@@ -84,11 +84,11 @@ TEST_CASE("characterize: simulated Razor files give back sigma, bias and ARW wit
   TempDir dir("roundtrip");
   std::vector<std::string> paths;
   for (int i = 0; i < 2; ++i)
-    paths.push_back(dir.write(fmt::format("razor_{}.txt", i + 1), razor_text(sim.series, i)));
+    paths.push_back(dir.write(fmt::format("razor_{}.txt", i + 1), razor_text_of_series(sim.series, i)));
 
   ImportOptions io;
   io.format = FileFormat::kRazor;
-  io.quant_step_dps = kQ;
+  io.quant_step_dps = kCharQ;
   CheckOptions co;
   co.full_scale_dps = 2000.0;
   const CheckReport rep = check_recordings(import_files(paths, io), co);
@@ -102,7 +102,7 @@ TEST_CASE("characterize: simulated Razor files give back sigma, bias and ARW wit
   REQUIRE(chars.size() == 2);
   for (std::size_t i = 0; i < 2; ++i) {
     REQUIRE(chars[i].axes.size() == 3);
-    CHECK(chars[i].rate_hz == Approx(kRateHz).epsilon(1e-9));
+    CHECK(chars[i].rate_hz == Approx(kCharRateHz).epsilon(1e-9));
     for (int a = 0; a < 3; ++a) {
       const AxisCharacterization& ax = chars[i].axes[static_cast<std::size_t>(a)];
       const double sigma = sim.sigma_dps[i](a), bias = sim.bias_dps[i](a);
@@ -123,11 +123,11 @@ TEST_CASE("characterize: simulated Razor files give back sigma, bias and ARW wit
       // White rate noise plus quantization noise (q^2/12): ADEV(tau) = sqrt(var tau0 / tau).
       // At tau = 1 s (m = 64 is the nearest octave: tau = 1.28 s) the 99.9 % interval of
       // the overlapping estimator must hold the model value.
-      const double white_var = sigma * sigma + kQ * kQ / 12.0;
+      const double white_var = sigma * sigma + kCharQ * kCharQ / 12.0;
       bool checked = false;
       for (const auto& p : ax.allan.points) {
         if (p.m != 64) continue;
-        const double model = std::sqrt(white_var / kRateHz / p.tau_s);
+        const double model = std::sqrt(white_var / kCharRateHz / p.tau_s);
         CHECK(model >= p.deviation_low);
         CHECK(model <= p.deviation_high);
         checked = true;
@@ -136,7 +136,7 @@ TEST_CASE("characterize: simulated Razor files give back sigma, bias and ARW wit
       REQUIRE(ax.fit);
       // ARW from the IEEE-952 fit: N = sqrt(var / rate) [deg/sqrt(s)]; the fit pools
       // all taus, so allow the 99.9 % interval of the tau = 1.28 s point (about +-5 %).
-      CHECK(ax.fit->terms.N_deg_rt_s == Approx(std::sqrt(white_var / kRateHz)).epsilon(0.05));
+      CHECK(ax.fit->terms.N_deg_rt_s == Approx(std::sqrt(white_var / kCharRateHz)).epsilon(0.05));
     }
   }
 }

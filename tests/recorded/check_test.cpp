@@ -17,7 +17,7 @@ using namespace gyroarray::io;
 
 namespace {
 
-constexpr double kQ = 1.0 / 14.375;  // ITG-3200 LSB [deg/s]
+constexpr double kCheckQ = 1.0 / 14.375;  // ITG-3200 LSB [deg/s]
 
 /// One Razor sample: time [ms] and gyro xyz [deg/s]; accel and mag are fixed.
 struct Sample {
@@ -38,7 +38,7 @@ std::vector<Sample> clean_samples(int n, unsigned seed, double bx = 0.3, double 
                                   double bz = 1.1) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.1);
-  auto quant = [](double v) { return kQ * std::round(v / kQ); };
+  auto quant = [](double v) { return kCheckQ * std::round(v / kCheckQ); };
   std::vector<Sample> s;
   for (int k = 0; k < n; ++k)
     s.push_back({20.0 * k, quant(bx + noise(rng)), quant(by + noise(rng)), quant(bz + noise(rng))});
@@ -74,7 +74,7 @@ std::vector<Finding> of_kind(const CheckReport& rep, FindingKind kind) {
 TEST_CASE("check: a clean quantized 50 Hz file gives no warnings or errors", "[recorded][check]") {
   const auto s = clean_samples(200, 1);
   CheckOptions o;
-  o.quant_step_dps = kQ;
+  o.quant_step_dps = kCheckQ;
   o.full_scale_dps = 2000.0;
   const CheckReport rep = check_recordings({razor(s, "clean.txt")}, o);
   CHECK(rep.count(Severity::kError) == 0);
@@ -113,7 +113,7 @@ TEST_CASE("check: rates off the declared quantization step are found on their li
   auto s = clean_samples(100, 3);
   for (int k = 9; k < 12; ++k) s[static_cast<std::size_t>(k)].gy = 0.05;  // lines 10-12, 0.72 LSB
   CheckOptions o;
-  o.quant_step_dps = kQ;
+  o.quant_step_dps = kCheckQ;
   const CheckReport rep = check_recordings({razor(s, "q.txt")}, o);
   const auto f = of_kind(rep, FindingKind::kNotQuantized);
   REQUIRE(f.size() == 1);
@@ -296,7 +296,7 @@ TEST_CASE("check: beyond max_listed ranges the rest is one summary finding with 
   auto s = clean_samples(200, 14);
   for (std::size_t k = 10; k < 70; k += 2) s[k].gx = 0.05;  // lines 11, 13, ..., 69: 30 ranges
   CheckOptions o;
-  o.quant_step_dps = kQ;
+  o.quant_step_dps = kCheckQ;
   o.max_listed = 10;
   const CheckReport rep = check_recordings({razor(s, "many.txt")}, o);
   const auto f = of_kind(rep, FindingKind::kNotQuantized);

@@ -30,7 +30,7 @@ using namespace gyroarray::recorded;
 
 namespace {
 
-constexpr double kRateHz = 50.0;
+constexpr double kKalmanRateHz = 50.0;
 
 std::vector<Recording> simulated_triads(const geometry::Platform& p, const std::vector<int>& faces, double walk,
                                         double duration_s) {
@@ -38,7 +38,7 @@ std::vector<Recording> simulated_triads(const geometry::Platform& p, const std::
   for (std::size_t i = 0; i < faces.size(); ++i)
     sensors.push_back({geometry::triad_on_face(p, faces[i], 0), Eigen::Vector3d::Constant(0.05 + 0.02 * static_cast<double>(i))});
   sim::SimOptions o;
-  o.rate_hz = kRateHz;
+  o.rate_hz = kKalmanRateHz;
   o.duration_s = duration_s;
   o.trials = 1;
   o.seed = 1414;
@@ -89,13 +89,13 @@ TEST_CASE("fuse --method kalman: simulated triads with a bias walk, measured fil
   const double walk = 5e-4;
   const std::vector<Recording> recs = simulated_triads(ico, faces, walk, 600.0);
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kKalmanRateHz;
   const auto chars = characterize(recs, co);
   std::vector<Eigen::Vector3d> measured;
   for (const auto& c : chars) measured.emplace_back(c.axes[0].moments.std, c.axes[1].moments.std, c.axes[2].moments.std);
   const optim::SearchProblem problem = optim::mapped_triads(ico, faces, {0}, measured);
   FuseOptions fo;
-  fo.rate_hz = kRateHz;
+  fo.rate_hz = kKalmanRateHz;
   fo.confidence = 0.999;
   sim::FilterFusionOptions f;
   f.q_rate_dps2_per_s = 0.5;
@@ -109,7 +109,7 @@ TEST_CASE("fuse --method kalman: simulated triads with a bias walk, measured fil
   CHECK_THAT(res.filter_description, Catch::Contains("random-walk rate"));
   // The WLS prediction uses the measured sigmas; the filter's ARW equals the WLS density
   // of the same R (the measured std includes the record-mean factor 1 - 1/N: 1e-4).
-  check_filter(res, kRateHz, 1e-3);
+  check_filter(res, kKalmanRateHz, 1e-3);
   // A moving average before the filter is refused in the user's words.
   FuseOptions bad = fo;
   set_fusion_bias(bad, "moving-average");
@@ -129,7 +129,7 @@ TEST_CASE("fuse --method kalman: an unconstrained rate without bias states is th
   for (const char* bias : {"mean", "known"}) {
     INFO("bias " << bias);
     FuseOptions fo;
-    fo.rate_hz = kRateHz;
+    fo.rate_hz = kKalmanRateHz;
     set_fusion_bias(fo, bias);
     if (std::string(bias) == "known") fo.known_bias_dps.assign(4, std::vector<double>{0.25, -0.1, 0.05});
     sim::FilterFusionOptions f;
@@ -161,7 +161,7 @@ TEST_CASE("fuse --method kalman: the data sheet of the recorded virtual gyro (on
   FusionGeometry geometry;
   geometry.triads.faces = {table2[0] - 1, table2[1] - 1, table2[2] - 1};
   MeasuredFuseOptions mo;
-  mo.rate_hz = kRateHz;
+  mo.rate_hz = kKalmanRateHz;
   const MeasuredFusion wls_only = fuse_measured(recs, geometry, mo);
   CHECK_FALSE(wls_only.datasheet);  // no filter, no data sheet
   sim::FilterFusionOptions f;
@@ -175,7 +175,7 @@ TEST_CASE("fuse --method kalman: the data sheet of the recorded virtual gyro (on
   CHECK(mf.datasheet->channels[2].channel == "Kalman k=3 x");
   const double f3 = mf.result.by_size.back().filter->f_3db_hz(0);
   REQUIRE(f3 > 0.0);
-  CHECK(mf.datasheet->channels[1].allan.points.front().tau_s == Approx(1.0 / kRateHz));
+  CHECK(mf.datasheet->channels[1].allan.points.front().tau_s == Approx(1.0 / kKalmanRateHz));
   CHECK(mf.datasheet->channels[2].allan.points.front().tau_s >= 1.0 / f3);
   CHECK(mf.datasheet->channels[2].allan.points.front().tau_s < 2.0 / f3);
   for (const ChannelAllan& c : mf.datasheet->channels) {

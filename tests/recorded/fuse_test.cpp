@@ -32,8 +32,8 @@ using namespace gyroarray::io;
 
 namespace {
 
-constexpr double kRateHz = 50.0;
-constexpr double kQ = 1.0 / 14.375;
+constexpr double kFuseRateHz = 50.0;
+constexpr double kFuseQ = 1.0 / 14.375;
 
 struct Bed {
   geometry::Platform platform = geometry::icosahedron();
@@ -55,12 +55,12 @@ Bed simulate_bed(double duration_s) {
                                               fmt::format("gyro {}", i + 1)));
   }
   sim::SimOptions o;
-  o.rate_hz = kRateHz;
+  o.rate_hz = kFuseRateHz;
   o.duration_s = duration_s;
   o.trials = 1;
   o.seed = 77;
   o.threads = 1;
-  o.quant_step_dps = kQ;
+  o.quant_step_dps = kFuseQ;
   o.record_trials = 1;
   o.errors.bias_dps = 0.4;
   b.summary = sim::simulate(geometry::SensorArray(sensors, geometry::axis_sigmas(sensors, b.sigma_dps)), o);
@@ -70,7 +70,7 @@ Bed simulate_bed(double duration_s) {
     Recording r;
     r.source = fmt::format("gyro_{}.txt", i + 1);
     r.sensor = fmt::format("gyro {}", i + 1);
-    r.quant_step_dps = kQ;
+    r.quant_step_dps = kFuseQ;
     const char* names[3] = {"gyro_x", "gyro_y", "gyro_z"};
     for (int a = 0; a < 3; ++a)
       r.channels.push_back({names[a], ts.channel_error_dps[static_cast<std::size_t>(3 * i + a)]});
@@ -85,7 +85,7 @@ Bed simulate_bed(double duration_s) {
 // hand: characterize, then optim::mapped_triads.
 optim::SearchProblem measured_problem(const Bed& bed) {
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kFuseRateHz;
   std::vector<Eigen::Vector3d> measured;
   for (const auto& c : characterize(bed.recordings, co))
     measured.emplace_back(c.axes[0].moments.std, c.axes[1].moments.std, c.axes[2].moments.std);
@@ -161,7 +161,7 @@ TEST_CASE("fuse: a calibration window is subtracted and predicted with the 1 + 1
   FuseOptions fo;
   set_fusion_bias(fo, "calibration");
   fo.calibration_s = 10.0;
-  fo.rate_hz = kRateHz;
+  fo.rate_hz = kFuseRateHz;
   const std::vector<Recording> two(bed.recordings.begin(), bed.recordings.begin() + 2);
   const FuseResult res = fuse_recordings(two, listed_sensors_problem(sensors), fo);
   CHECK(res.samples == 5000 - 500);
@@ -177,7 +177,7 @@ namespace {
 /// per-axis std measured on `recordings` (all static: the noise).
 optim::SearchProblem listed_problem(const Bed& bed, const std::vector<Recording>& recordings) {
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kFuseRateHz;
   const auto chars = characterize(recordings, co);
   std::vector<geometry::SensorSpec> sensors;
   for (std::size_t i = 0; i < bed.sensors.size(); ++i) {
@@ -208,7 +208,7 @@ std::vector<Recording> on_motion_table(const Bed& bed, double t0_s, bool moving)
   std::vector<Recording> out = bed.recordings;
   for (std::size_t i = 0; i < out.size(); ++i) {
     std::vector<double> t(out[i].size());
-    for (std::size_t k = 0; k < t.size(); ++k) t[k] = t0_s + static_cast<double>(k) / kRateHz;
+    for (std::size_t k = 0; k < t.size(); ++k) t[k] = t0_s + static_cast<double>(k) / kFuseRateHz;
     out[i].time_s = t;
     if (!moving) continue;
     out[i].quant_step_dps = 0.0;
@@ -400,7 +400,7 @@ TEST_CASE("fuse: on a 30 deg/s motion table the reference recovers the static 1-
   const double interp_bound = h * h / 8.0 * kTableAmplitudeDps * w * w * std::sqrt(5000.0 / 4999.0);
   // std of the true x rate at the epochs, for the case without the reference.
   std::vector<double> wx(5000);
-  for (std::size_t k = 0; k < wx.size(); ++k) wx[k] = table_rate_dps(kT0 + static_cast<double>(k) / kRateHz);
+  for (std::size_t k = 0; k < wx.size(); ++k) wx[k] = table_rate_dps(kT0 + static_cast<double>(k) / kFuseRateHz);
   const double std_motion = plain_std(wx);
   CHECK(std_motion == Approx(kTableAmplitudeDps / std::sqrt(2.0)).epsilon(0.01));
   for (std::size_t s = 0; s < 4; ++s) {
@@ -431,9 +431,9 @@ TEST_CASE("fuse: on a 30 deg/s motion table the reference recovers the static 1-
   // The noise measured on the recording minus the reference motion is the static noise
   // (within |s_x| times the interpolation bound, |s_x| <= 1).
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kFuseRateHz;
   const auto chars_still = characterize(still, co);
-  const auto chars_sub = characterize(subtract_reference(moving, problem, ref, kRateHz), co);
+  const auto chars_sub = characterize(subtract_reference(moving, problem, ref, kFuseRateHz), co);
   for (std::size_t i = 0; i < 4; ++i)
     for (std::size_t a = 0; a < 3; ++a)
       CHECK(std::abs(chars_sub[i].axes[a].moments.std - chars_still[i].axes[a].moments.std) <= interp_bound);
@@ -485,7 +485,7 @@ TEST_CASE("fuse: known biases come from the characterisation YAML, matched by na
   const Bed bed = simulate_bed(40.0);
   const optim::SearchProblem problem = listed_problem(bed, bed.recordings);
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kFuseRateHz;
   testing::TempDir dir("fuse_known");
   const std::string yaml = dir.write("noise.yaml", noise_yaml(characterize(bed.recordings, co)));
   const auto biases = known_biases_from_noise_yaml(yaml, bed.recordings);
@@ -535,7 +535,7 @@ TEST_CASE("fuse: clear errors for a reference that does not cover the record, a 
       read_rate_reference(dir.write("late.csv", table_log(5.0, 30.0, 100.0, false)), table_log_options());
   CHECK_THROWS_WITH(fuse_recordings(timed, problem, {}, &late_ref),
                     Catch::Contains("missing [0.000000, 5.000000) s at the start"));
-  CHECK_THROWS_WITH(subtract_reference(timed, problem, late_ref, kRateHz),
+  CHECK_THROWS_WITH(subtract_reference(timed, problem, late_ref, kFuseRateHz),
                     Catch::Contains("missing [0.000000, 5.000000) s at the start"));
   // Recordings without a time column: epoch k is at k / rate_hz, so the rate is needed.
   const Recording full_ref =
@@ -543,7 +543,7 @@ TEST_CASE("fuse: clear errors for a reference that does not cover the record, a 
   CHECK_THROWS_WITH(fuse_recordings(bed.recordings, problem, {}, &full_ref),
                     Catch::Contains("no time column") && Catch::Contains("rate_hz"));
   FuseOptions with_rate;
-  with_rate.rate_hz = kRateHz;
+  with_rate.rate_hz = kFuseRateHz;
   CHECK_NOTHROW(fuse_recordings(bed.recordings, problem, with_rate, &full_ref));
   // A reference whose times go backwards names the line.
   CHECK_THROWS_WITH(read_rate_reference(dir.write("back.csv", "t,x,y,z\n0,0,0,0\n0.01,0,0,0\n0.005,0,0,0\n"),
@@ -586,7 +586,7 @@ TEST_CASE("fuse: clear errors for a reference that does not cover the record, a 
   set_fusion_bias(bad, "calibration");
   bad.calibration_s = 30.0;  // 1500 samples of 1000
   CHECK_THROWS_WITH(fuse_recordings(bed.recordings, problem, bad), Catch::Contains("rate_hz"));
-  bad.rate_hz = kRateHz;
+  bad.rate_hz = kFuseRateHz;
   CHECK_THROWS_WITH(fuse_recordings(bed.recordings, problem, bad),
                     Catch::Contains("1500 epochs leaves nothing of a series of 1000"));
 }
@@ -597,16 +597,16 @@ TEST_CASE("fuse_measured: measures the noise, builds the problem with it and fus
   const Bed bed = simulate_bed(60.0);
   const optim::SearchProblem problem = measured_problem(bed);
   CharacterizeOptions co;
-  co.rate_hz = kRateHz;
+  co.rate_hz = kFuseRateHz;
   const auto chars = characterize(bed.recordings, co);  // what the problem was built from
   FuseOptions fo;
-  fo.rate_hz = kRateHz;
+  fo.rate_hz = kFuseRateHz;
   const FuseResult by_hand = fuse_recordings(bed.recordings, problem, fo);
 
   FusionGeometry g;
   g.triads.faces = bed.faces;
   MeasuredFuseOptions mo;
-  mo.rate_hz = kRateHz;
+  mo.rate_hz = kFuseRateHz;
   const MeasuredFusion mf = fuse_measured(bed.recordings, g, mo);
   REQUIRE(mf.result.by_size.size() == by_hand.by_size.size());
   for (std::size_t i = 0; i < by_hand.by_size.size(); ++i) {

@@ -20,7 +20,7 @@ using namespace gyroarray::recorded;
 
 namespace {
 
-constexpr double kRateHz = 50.0;
+constexpr double kParityRateHz = 50.0;
 constexpr int kSamples = 20000;
 const std::vector<Eigen::Vector3d> kSigma = {{0.08, 0.08, 0.10}, {0.12, 0.11, 0.12}, {0.09, 0.10, 0.09}, {0.20, 0.18, 0.22}};
 
@@ -65,7 +65,7 @@ FuseOptions parity_options(fdi::DetectionTest test) {
   d.test = test;
   d.false_alarm_probability = 1e-3;
   fo.parity = d;
-  fo.rate_hz = kRateHz;
+  fo.rate_hz = kParityRateHz;
   fo.max_size = 1;  // the selection is beside the point here
   return fo;
 }

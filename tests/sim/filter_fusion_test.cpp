@@ -43,7 +43,7 @@ geometry::SensorArray cone6() {
   return geometry::SensorArray(s, sigma);
 }
 
-SimOptions base(double duration_s, std::int64_t trials) {
+SimOptions filter_base(double duration_s, std::int64_t trials) {
   SimOptions o = test::unquantized(duration_s, trials);
   o.seed = 14;
   return o;
@@ -75,7 +75,7 @@ TEST_CASE("filter fusion: unconstrained rate without bias states is the WLS path
           "[sim][kalman][wls-limit]") {
   // No quantization: the filter's R carries q^2/12 I, the engine's WLS weights do not, so
   // with quantization and unequal R the two fusions weight differently by design.
-  SimOptions o = base(20.0, 6);
+  SimOptions o = filter_base(20.0, 6);
   o.common_mode_rho = 0.3;  // a full R through the filter's Cholesky too
   FilterFusionOptions f;
   f.rate_model = FilterRateModel::kUnconstrained;
@@ -97,7 +97,7 @@ TEST_CASE("filter fusion: unconstrained rate without bias states is the WLS path
 }
 
 TEST_CASE("filter fusion: the WLS path gives the same bits with and without the filter", "[sim][kalman]") {
-  SimOptions o = base(10.0, 5);
+  SimOptions o = filter_base(10.0, 5);
   o.errors.bias_walk_dps_rt_s = 1e-3;
   o.errors.gm_sigma_dps = 0.01;
   o.errors.gm_tau_s = 5.0;
@@ -127,7 +127,7 @@ TEST_CASE("filter fusion: the WLS path gives the same bits with and without the 
 
 TEST_CASE("filter fusion: 1 and 2 threads and a split run give bit-identical filter results and data sheets",
           "[sim][kalman][determinism]") {
-  SimOptions o = base(8.0, 7);
+  SimOptions o = filter_base(8.0, 7);
   o.trials_per_chunk = 2;
   o.errors.bias_walk_dps_rt_s = 2e-3;
   o.common_mode_rho = 0.2;
@@ -168,7 +168,7 @@ TEST_CASE("filter fusion: 1 and 2 threads and a split run give bit-identical fil
 TEST_CASE("filter fusion: static, uncorrelated white noise and bias walk: predicted 1-sigma over the run "
           "(common-mode drift included) matches the simulation",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(30.0, 40);
+  SimOptions o = filter_base(30.0, 40);
   o.errors.bias_walk_dps_rt_s = 5e-3;
   o.filter = rw(0.5);
   const SimSummary s = MonteCarlo(cone6(), o).run_all();
@@ -192,7 +192,7 @@ TEST_CASE("filter fusion: static, uncorrelated white noise and bias walk: predic
 
 TEST_CASE("filter fusion: static, correlated white noise (common mode) and Gauss-Markov biases, quantized",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(20.0, 40);
+  SimOptions o = filter_base(20.0, 40);
   o.common_mode_rho = 0.4;
   o.errors.gm_sigma_dps = 0.02;
   o.errors.gm_tau_s = 2.0;
@@ -207,7 +207,7 @@ TEST_CASE("filter fusion: static, correlated white noise (common mode) and Gauss
 TEST_CASE("filter fusion: sine manoeuvre, second-order rate model, bias walk and turn-on spread: "
           "1-sigma, lag and amplitude ratio as predicted",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(20.0, 40);
+  SimOptions o = filter_base(20.0, 40);
   o.errors.bias_walk_dps_rt_s = 2e-3;
   o.errors.bias_sigma_dps = 0.05;  // not removed (bias none): a constant truth state
   o.motion.kind = MotionKind::kSinusoid;
@@ -240,7 +240,7 @@ TEST_CASE("filter fusion: sine manoeuvre, second-order rate model, bias walk and
 TEST_CASE("filter fusion: file motion (a rate series), random-walk rate, known bias, correlated array: "
           "1-sigma and lag as predicted",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(15.0, 40);
+  SimOptions o = filter_base(15.0, 40);
   o.errors.bias_walk_dps_rt_s = 1e-3;
   o.errors.bias_sigma_dps = 0.5;
   o.bias_method = BiasMethod::kKnown;
@@ -265,7 +265,7 @@ TEST_CASE("filter fusion: file motion (a rate series), random-walk rate, known b
 
 TEST_CASE("filter fusion: calibration window on the WLS path; the filter runs through it and reports the same epochs",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(20.0, 40);
+  SimOptions o = filter_base(20.0, 40);
   o.bias_method = BiasMethod::kCalibrationWindow;
   o.calibration_s = 5.0;
   o.errors.bias_sigma_dps = 0.3;
@@ -283,7 +283,7 @@ TEST_CASE("filter fusion: calibration window on the WLS path; the filter runs th
 
 TEST_CASE("filter fusion: the time-varying filter converges to the steady-state prediction on long runs",
           "[sim][kalman][statistics]") {
-  SimOptions o = base(40.0, 40);
+  SimOptions o = filter_base(40.0, 40);
   o.errors.bias_walk_dps_rt_s = 3e-3;
   FilterFusionOptions f = rw(2.0);
   f.gain = FilterGain::kTimeVarying;
@@ -299,7 +299,7 @@ TEST_CASE("filter fusion: data sheet of a six-gyro axial array: predicted Allan 
   std::vector<geometry::Sensor> s;
   for (int i = 0; i < 6; ++i) s.push_back(geometry::single_axis_along(Eigen::Vector3d::UnitX()));
   const geometry::SensorArray arr(s, 0.5, geometry::Dimension::kAxial);
-  SimOptions o = base(60.0, 40);
+  SimOptions o = filter_base(60.0, 40);
   o.errors.bias_walk_dps_rt_s = 4e-3;
   o.errors.gm_sigma_dps = 0.03;
   o.errors.gm_tau_s = 3.0;
@@ -334,7 +334,7 @@ TEST_CASE("filter fusion: data sheet of a six-gyro axial array: predicted Allan 
 }
 
 TEST_CASE("filter fusion: bad filter settings are errors naming the key", "[sim][kalman][errors]") {
-  SimOptions o = base(1.0, 1);
+  SimOptions o = filter_base(1.0, 1);
   FilterFusionOptions f = rw(0.0);
   o.filter = f;
   CHECK_THROWS_WITH(MonteCarlo(triads(3, 0.04), o), Catch::StartsWith("fusion.q_rate_dps2_per_s: expected > 0"));
