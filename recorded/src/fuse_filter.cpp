@@ -33,13 +33,23 @@ std::vector<std::vector<double>> filter_size(FusedSize& fs, const geometry::Sens
     f.measured_sigma_dps(a) = mo.std;
     // The common-mode drift about its mean over the record (a random walk: K^2 T / 6).
     const double k = sf.common_mode_k_dps_rt_s(a);
-    const double var = sf.steady_sigma_dps(a) * sf.steady_sigma_dps(a) + sf.cross_dps2(a) + k * k * T / 6.0;
+    const double drift = k * k * T / 6.0;
+    const double var = sf.steady_sigma_dps(a) * sf.steady_sigma_dps(a) + sf.cross_dps2(a) + drift;
     f.predicted_sigma_dps(a) = std::sqrt(std::max(0.0, var));
     f.steady_sigma_dps(a) = sf.steady_sigma_dps(a);
     f.common_mode_k_dps_rt_s(a) = k;
-    f.effective_samples(a) = static_cast<double>(nf) / sf.variance_inflation(a);
-    const sim::Interval ci =
-        sim::std_confidence_interval(mo.std, std::max(1.0, f.effective_samples(a) - 1.0), options.confidence);
+    // Degrees of freedom of the measured variance (Satterthwaite): the stationary part's
+    // n / (1 + 2 sum rho_l^2) - 1 (Bartlett), and the drift's share g of the variance.
+    // The drift's spread about its mean is sum_j K^2 T / (pi j)^2 z_j^2 (Karhunen-Loeve of
+    // a demeaned Brownian motion): relative variance 2 sum_j 36 / (pi j)^4 = 0.8, so
+    // var(s^2 / sigma^2) = 2 (1 - g)^2 / nu + 0.8 g^2 and the dof are 2 / that. A record
+    // whose drift is a visible share of its variance has few effective samples: one
+    // realisation of a walk says little about its ensemble spread.
+    const double nu = std::max(1.0, static_cast<double>(nf) / sf.variance_inflation(a) - 1.0);
+    const double g = var > 0.0 ? drift / var : 0.0;
+    const double dof = 1.0 / ((1.0 - g) * (1.0 - g) / nu + 0.4 * g * g);
+    f.effective_samples(a) = dof + 1.0;
+    const sim::Interval ci = sim::std_confidence_interval(mo.std, std::max(1.0, dof), options.confidence);
     f.measured_low_dps(a) = ci.low;
     f.measured_high_dps(a) = ci.high;
     f.arw_deg_rt_h(a) = sf.arw_deg_rt_h(a);

@@ -7,8 +7,13 @@
 //
 // Intervals: the filter's output is correlated in time, so the chi-square interval of its
 // std uses the effective number of samples n / (1 + 2 sum rho_l^2) from the predicted
-// autocorrelation (Bartlett's approximation); at 99.9 % confidence over the 12 checks of
-// the simulated case the nominal false-failure probability is 1.2 %.
+// autocorrelation (Bartlett's approximation), combined with the common-mode drift's
+// spread (one realisation of a walk, relative variance 0.8; recorded/fuse.hpp). At 99.9 %
+// confidence over the 12 checks of the simulated case the nominal false-failure
+// probability is at most 1.2 %. Measured on seeds 1-300 (2026-12-24): no case failed
+// (of the 3600 checks at 90 % confidence, 5.4 % missed); with the stationary part's
+// samples alone, as before, 13 of the 300 cases failed (4.3 %), nearly all with the
+// prediction above the interval.
 #include <fmt/format.h>
 
 #include <catch2/catch.hpp>

@@ -112,8 +112,11 @@ struct FusedSize {
     Eigen::Vector3d steady_sigma_dps = Eigen::Vector3d::Zero();
     Eigen::Vector3d common_mode_k_dps_rt_s = Eigen::Vector3d::Zero();
     Eigen::Vector3d measured_sigma_dps = Eigen::Vector3d::Zero();  ///< std of the fused error
-    /// Chi-square interval with the effective number of samples n / (1 + 2 sum rho_l^2)
-    /// from the predicted autocorrelation (approximate: Bartlett).
+    /// Chi-square interval with the effective number of samples: n / (1 + 2 sum rho_l^2)
+    /// from the predicted autocorrelation (Bartlett) for the stationary part, combined
+    /// (Satterthwaite) with the common-mode drift's spread about its mean, whose
+    /// relative variance is 0.8 (one realisation of a walk); effective_samples - 1 are
+    /// the interval's degrees of freedom.
     Eigen::Vector3d measured_low_dps = Eigen::Vector3d::Zero(), measured_high_dps = Eigen::Vector3d::Zero();
     Eigen::Vector3d effective_samples = Eigen::Vector3d::Zero();
     Eigen::Vector3d arw_deg_rt_h = Eigen::Vector3d::Zero();         ///< white-noise density x 60
