@@ -3,7 +3,8 @@
 (issue 17, row "Monte Carlo").
 
     /usr/bin/python3 scripts/bench_mc_numpy.py [--gyroarray build/release/bin/gyroarray]
-        [--rounds 5] [--stats moments,std] [--json]
+        [--rounds 5] [--stats moments,std]
+        [--walk two-normals,innovations] [--json]
 
 The work: 10 triads (icosahedron faces 1-10), 1 h at 100 Hz, white noise 0.04 deg/s,
 bias walk K = 1e-3 deg/s/sqrt(s) (step K sqrt(dt) = 1e-4 per sample), quantization
@@ -15,11 +16,14 @@ end:
       --quant-step 0.0697 --bias-method moving-average --window 1000 --duration-s 3600
       --rate-hz 100 --trials 8 --seed 1 --threads 1 --json --no-progress
     with OMP_NUM_THREADS=1;
-  - /usr/bin/python3 scripts/numpy_pipeline.py --stats S --geometry-json G --json
+  - /usr/bin/python3 scripts/numpy_pipeline.py --stats S --walk W --geometry-json G --json
     (same H, from `gyroarray geometry --json`, written before the timing) with
     OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1, for each S of --stats: moments (the
     statistics gyroarray computes: moments of every row and fused axis) and std (only
-    the fused std per axis, the issue's minimal peer).
+    the fused std per axis, the issue's minimal peer), and each W of --walk:
+    two-normals (the issue's peer: white and walk normals, cumsum walk; named
+    numpy-S) and innovations (one normal per sample, as gyroarray draws white noise
+    plus a walk; named numpy-S-innov).
 It prints the medians and ranges of the wall times and of the children's CPU times
 (user + sys), ns per sensor-axis sample (8 x 360000 x 30 = 86.4 M samples), the ratios,
 the machine (CPU model, cores) and the 1-minute load average before and after, and
@@ -83,11 +87,18 @@ def main():
     p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--stats", default="moments,std",
                    help="comma list of numpy_pipeline.py --stats variants to time (moments, std)")
+    p.add_argument("--walk", default="two-normals,innovations",
+                   help="comma list of numpy_pipeline.py --walk variants to time: two-normals (the "
+                        "issue's peer: white and walk normals, cumsum walk), innovations (one normal "
+                        "per sample, the method gyroarray uses; docs/sim.md section 1)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     a = p.parse_args()
     variants = [s for s in a.stats.split(",") if s]
     if not variants or any(s not in ("moments", "std") for s in variants) or a.rounds < 1:
         p.error("--stats takes moments and/or std; --rounds >= 1")
+    walks = [w for w in a.walk.split(",") if w]
+    if not walks or any(w not in ("two-normals", "innovations") for w in walks):
+        p.error("--walk takes two-normals and/or innovations")
     exe = os.path.abspath(a.gyroarray)
     script = os.path.join(ROOT, "scripts", "numpy_pipeline.py")
 
@@ -102,9 +113,11 @@ def main():
     commands = {"gyroarray": ([exe, "simulate", "--platform", "icosahedron", "--faces", "1-10",
                                "--bias-method", "moving-average", *RUN,
                                "--threads", "1", "--json", "--no-progress"], env_ga)}
-    for s in variants:
-        commands["numpy-" + s] = ([PY, script, "--stats", s, "--geometry-json", geometry,
-                                   *RUN, "--json"], env_np)
+    for w in walks:
+        for s in variants:
+            name = "numpy-" + s + ("" if w == "two-normals" else "-innov")
+            commands[name] = ([PY, script, "--stats", s, "--walk", w, "--geometry-json", geometry,
+                               *RUN, "--json"], env_np)
     names = list(commands)
 
     load_before = os.getloadavg()[0]
@@ -173,11 +186,11 @@ def main():
     print(f"machine: {m['cpu']}, {m['cores']} cores; 1-min load {load_before:.2f} before, "
           f"{load_after:.2f} after")
     print(f"{a.rounds} rounds, {samples} sensor-axis samples per command; whole commands, one thread each")
-    print(f"{'command':16s} {'wall median':>12s} {'wall range':>17s} {'CPU median':>11s} {'ns/sample':>10s} {'ratio':>6s}")
+    print(f"{'command':20s} {'wall median':>12s} {'wall range':>17s} {'CPU median':>11s} {'ns/sample':>10s} {'ratio':>6s}")
     for k in names:
         w, c = res["wall_s"][k], res["cpu_s"][k]
         ratio = "" if k == "gyroarray" else f"{res['ratio_wall'][k]:5.1f}x"
-        print(f"{k:16s} {w['median']:11.3f}s  {w['min']:7.3f}-{w['max']:7.3f} s {c['median']:10.3f}s "
+        print(f"{k:20s} {w['median']:11.3f}s  {w['min']:7.3f}-{w['max']:7.3f} s {c['median']:10.3f}s "
               f"{res['ns_per_sample_wall'][k]:10.2f} {ratio:>6s}")
     print("agreement (last round; different random streams, so statistical only):")
     for k in names:

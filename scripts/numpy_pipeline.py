@@ -18,7 +18,12 @@ static platform, so the true rate is 0 and a sample is its own error), epoch i =
     fuse    w_hat = F y,  F = pinv(H)  (WLS with equal white noise, (2.6))
 
 with z, n standard normals (numpy.random.Generator, SFC64 by default, float64, drawn into
-preallocated arrays). Statistics, pooled over trials, of what gyroarray reports:
+preallocated arrays). --walk innovations draws one normal u_i per sample instead and
+forms sigma n + b from it as gyroarray does (docs/sim.md section 1): x[i] = m_i + a_i u_i,
+m_{i+1} = m_i + k_i u_i, with a_i = sqrt(P_i + r), k_i = P_i / a_i, P_0 = q,
+P_{i+1} = P_i r / (P_i + r) + q (r = sigma^2, q = step^2; the same joint distribution),
+the coefficients computed once until they converge; in blocks, m is a cumsum of k u
+and x = cumsum + (a - k) u. Statistics, pooled over trials, of what gyroarray reports:
   --stats moments (default, gyroarray's work): count, mean, std (n-1), skewness g1 and
     kurtosis (m4/m2^2) of every processed row and of every fused axis, from power sums;
     the RMS of the fused error about 0; per-trial fused mean and variance; the integrated
@@ -100,6 +105,9 @@ class Pipeline:
         self.dt = 1.0 / a.rate_hz
         self.block = a.block
         self.moments = a.stats == "moments"
+        self.innovations = a.walk == "innovations"
+        if self.innovations:
+            self.coefficients()
         B, n, M = self.block, self.rows, self.window
         self.white = np.empty((B, n))
         self.walk = np.empty((B, n))
@@ -114,9 +122,59 @@ class Pipeline:
         self.trial_sum, self.trial_sq, self.trial_n = [], [], []
         self.saturated = 0
 
+    def coefficients(self):
+        """The innovations form's a - k and k per epoch, until P stops changing."""
+        q, r = self.step ** 2, self.sigma ** 2
+        P, ak, kk = q, [], []
+        for _ in range(self.epochs):
+            a = math.sqrt(P + r)
+            k = P / a if a > 0 else 0.0
+            ak.append(a - k)
+            kk.append(k)
+            nxt = P * r / (P + r) + q if P + r > 0 else q
+            done = abs(nxt - P) <= 2.0 ** -50 * P
+            P = nxt
+            if done:
+                break
+        self.ak = np.array(ak)[:, None]  # (epochs until converged, 1): broadcast over rows
+        self.kk = np.array(kk)[:, None]
+        a = math.sqrt(P + r)  # from here on constant
+        self.kk_ss = P / a if a > 0 else 0.0
+        self.ak_ss = a - self.kk_ss
+
+    def noise(self, start, b, x, z, walk_carry):
+        """sigma n + walk of epochs start .. start+b into x; returns the walk's carry."""
+        rng = self.rng
+        if self.innovations:
+            rng.standard_normal(out=x)
+            n = len(self.kk)
+            if start + b <= n:
+                ak, kk = self.ak[start:start + b], self.kk[start:start + b]
+            elif start >= n:
+                ak, kk = self.ak_ss, self.kk_ss
+            else:
+                ak = np.vstack([self.ak[start:], np.full((start + b - n, 1), self.ak_ss)])
+                kk = np.vstack([self.kk[start:], np.full((start + b - n, 1), self.kk_ss)])
+            np.multiply(x, kk, out=z)
+            z[0] += walk_carry
+            np.cumsum(z, axis=0, out=z)  # m_{i+1}
+            x *= ak
+            x += z  # m_{i+1} - k_i u_i + a_i u_i = m_i + a_i u_i
+            return z[-1].copy()
+        rng.standard_normal(out=x)
+        rng.standard_normal(out=z)
+        # bias walk: b[i] = b[i-1] + s z_i, carried across blocks
+        z *= self.step
+        z[0] += walk_carry
+        np.cumsum(z, axis=0, out=z)
+        # raw output: sigma n + walk
+        x *= self.sigma
+        x += z
+        return z[-1].copy()
+
     def trial(self):
         B, M, n = self.block, self.window, self.rows
-        rng, csum = self.rng, self.csum
+        csum = self.csum
         walk_carry = np.zeros(n)
         csum[:M] = 0.0  # C[-M..-1] = 0: the first output epoch is M-1
         fsum = np.zeros(3)
@@ -125,16 +183,8 @@ class Pipeline:
         for start in range(0, self.epochs, B):
             b = min(B, self.epochs - start)
             x, z, t = self.white[:b], self.walk[:b], self.tmp[:b]
-            rng.standard_normal(out=x)
-            rng.standard_normal(out=z)
-            # bias walk: b[i] = b[i-1] + s z_i, carried across blocks
-            z *= self.step
-            z[0] += walk_carry
-            np.cumsum(z, axis=0, out=z)
-            walk_carry = z[-1].copy()
-            # raw output: sigma n + walk, saturation, quantization q round(x/q)
-            x *= self.sigma
-            x += z
+            walk_carry = self.noise(start, b, x, z, walk_carry)
+            # saturation, quantization q round(x/q)
             lo, hi = x.min(), x.max()
             if lo < -self.fs or hi > self.fs:  # clip only when something is out of range
                 self.saturated += int(np.count_nonzero(np.abs(x) > self.fs))
@@ -207,6 +257,9 @@ def main():
     p.add_argument("--stats", choices=["moments", "std"], default="moments",
                    help="moments: what gyroarray reports (default); std: fused std only")
     p.add_argument("--block", type=int, default=4096, help="epochs per block (default 4096)")
+    p.add_argument("--walk", choices=["two-normals", "innovations"], default="two-normals",
+                   help="two-normals: white and walk normals, cumsum walk (the issue's peer, "
+                        "default); innovations: one normal per sample, as gyroarray draws them")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     a = p.parse_args()
     if a.window < 1 or a.block < 1 or a.trials < 1:
@@ -241,6 +294,7 @@ def main():
         "window": a.window,
         "stats": a.stats,
         "generator": a.generator,
+        "walk": a.walk,
         "sensor_axis_samples": samples,
         "processed_samples_per_channel": n,
         "wall_s": wall,

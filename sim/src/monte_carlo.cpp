@@ -47,8 +47,19 @@ std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 
 // through the same operations in the same order whatever the lanes, so every clone gives
 // the same bits.
 //
-// kExtra (x already holds white noise and motion to add, instead of sigma * zw): epoch
-// by epoch, the vector lanes across the n rows.
+// The white noise and the rate random walk of a row (kWalk == 2) come from one normal
+// per sample, in innovations form (docs/sim.md section 1): v = m + a[j] zw, then
+// m += k[j] zw, with a[j] = sqrt(F_j) and k[j] = P_j / a[j] from the walk's Riccati
+// recursion (WalkCoefficients below): the same joint distribution as white noise plus a
+// walk drawn from two normals. A row without a walk has a = sigma, k = 0. While the
+// recursion has not converged the coefficients change from epoch to epoch: one value
+// per epoch for all rows (kCoef 2, every row in one class) or per epoch and row (kCoef 1,
+// a table [epoch][ld]); afterwards one value per row (kCoef 0). kWalk == 1 is the walk from its own
+// normals zk and steps step_k, for white noise correlated between rows (a Cholesky
+// factor, already in x), where the per-row form does not apply.
+//
+// kExtra (x already holds what else to add: correlated white noise, common mode, motion,
+// input faults): epoch by epoch, the vector lanes across the n rows.
 //
 // Otherwise rows go in groups of 8 (a GCC vector of doubles), the group outermost and
 // the epochs inside it, so the walk and Gauss-Markov states of a group stay in registers
@@ -57,13 +68,46 @@ std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 
 // cut to the rows that exist (4-, 2-, 1-value moves), never into the next epoch's rows.
 // The comparisons are std::max(v, -fs) and std::min(v, fs) written out: (v < -fs) ? -fs
 // : v and (fs < v) ? fs : v.
-template <bool kExtra, bool kWalk, bool kGm, int kQ>
-__attribute__((always_inline)) inline void compose_rows_impl(
-    std::size_t nb, int n, std::size_t ld, const float* __restrict zw, const double* __restrict sig_w,
-    const float* __restrict zk, const double* __restrict step_k, const float* __restrict zg,
-    const double* __restrict phi, const double* __restrict drive, double* __restrict walk,
-    double* __restrict gm, const double* __restrict bias_on, double fs, double q, double inv_q,
-    double* __restrict x) {
+struct ComposeArgs {
+  std::size_t nb = 0;  // epochs of the block
+  int n = 0;           // rows
+  std::size_t ld = 0;  // leading dimension of the interleaved normals and the tables
+  const float* zw = nullptr;       // [epoch][ld] white (kWalk 2: white and walk) normals
+  const double* sig_w = nullptr;   // [ld] white sigma (kWalk 0)
+  const float* zk = nullptr;       // [epoch][ld] walk normals (kWalk 1)
+  const double* step_k = nullptr;  // [ld] walk steps (kWalk 1)
+  const double* wa = nullptr;      // kWalk 2: coefficients a, [ld], [epoch][ld] or [epoch]
+  const double* wk = nullptr;      // kWalk 2: the same for k
+  int coef = 0;                    // kWalk 2: 0 per row, 1 per epoch and row, 2 per epoch
+  const float* zg = nullptr;       // [epoch][ld] Gauss-Markov normals
+  const double* phi = nullptr;     // [ld]
+  const double* drive = nullptr;   // [ld]
+  double* walk = nullptr;          // [ld] walk state (kWalk 1: b_walk; kWalk 2: m)
+  double* gm = nullptr;            // [ld] Gauss-Markov state
+  const double* bias_on = nullptr; // [ld]
+  double fs = 0, q = 1, inv_q = 1;
+  double* x = nullptr;             // [epoch][n] in (kExtra) and out
+};
+
+template <bool kExtra, int kWalk, bool kGm, int kQ, int kCoef>
+__attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& A) {
+  const std::size_t nb = A.nb, ld = A.ld;
+  const int n = A.n;
+  const float* __restrict zw = A.zw;
+  const double* __restrict sig_w = A.sig_w;
+  const float* __restrict zk = A.zk;
+  const double* __restrict step_k = A.step_k;
+  const double* __restrict wa = A.wa;
+  const double* __restrict wk = A.wk;
+  const float* __restrict zg = A.zg;
+  const double* __restrict phi = A.phi;
+  const double* __restrict drive = A.drive;
+  double* __restrict walk = A.walk;
+  double* __restrict gm = A.gm;
+  const double* __restrict bias_on = A.bias_on;
+  const double fs = A.fs, q = A.q, inv_q = A.inv_q;
+  double* __restrict x = A.x;
+  static_assert(kExtra || kWalk != 1, "the walk from its own normals comes with x (kExtra)");
   if constexpr (!kExtra) {
     typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
     typedef float F8 __attribute__((vector_size(8 * sizeof(float))));
@@ -74,17 +118,21 @@ __attribute__((always_inline)) inline void compose_rows_impl(
     const V8 viq = GYROARRAY_SPLAT(inv_q), magic = GYROARRAY_SPLAT(kRoundMagic);
     const V8 one = GYROARRAY_SPLAT(1.0);
 #undef GYROARRAY_SPLAT
-    // The state of one group of 8 rows.
+    // The state of one group of 8 rows (sw: sigma, or a for the walk rows' steady state).
     struct Group {
-      V8 bias, sw, st{}, w{}, ph{}, dr{}, gmv{};
+      V8 bias, sw, k{}, w{}, ph{}, dr{}, gmv{};
     };
 #define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
     const auto load = [&](std::size_t g, Group& s) __attribute__((always_inline)) {
       std::memcpy(&s.bias, bias_on + g, sizeof s.bias);
-      std::memcpy(&s.sw, sig_w + g, sizeof s.sw);
-      if constexpr (kWalk) {
-        std::memcpy(&s.st, step_k + g, sizeof s.st);
+      if constexpr (kWalk == 2) {
         std::memcpy(&s.w, walk + g, sizeof s.w);
+        if constexpr (kCoef == 0) {
+          std::memcpy(&s.sw, wa + g, sizeof s.sw);
+          std::memcpy(&s.k, wk + g, sizeof s.k);
+        }
+      } else {
+        std::memcpy(&s.sw, sig_w + g, sizeof s.sw);
       }
       if constexpr (kGm) {
         std::memcpy(&s.ph, phi + g, sizeof s.ph);
@@ -93,20 +141,27 @@ __attribute__((always_inline)) inline void compose_rows_impl(
       }
     };
     const auto save = [&](std::size_t g, const Group& s) __attribute__((always_inline)) {
-      if constexpr (kWalk) std::memcpy(walk + g, &s.w, sizeof s.w);
+      if constexpr (kWalk == 2) std::memcpy(walk + g, &s.w, sizeof s.w);
       if constexpr (kGm) std::memcpy(gm + g, &s.gmv, sizeof s.gmv);
     };
     // One epoch of a group into v (inlined; by reference: -Wpsabi again).
     const auto epoch = [&](std::size_t j, std::size_t g, Group& s, V8& v) __attribute__((always_inline)) {
       F8 zf;
-      V8 zv;
+      V8 zv, a = s.sw, k = s.k;
+      if constexpr (kWalk == 2 && kCoef == 1) {
+        std::memcpy(&a, wa + j * ld + g, sizeof a);
+        std::memcpy(&k, wk + j * ld + g, sizeof k);
+      }
+      if constexpr (kWalk == 2 && kCoef == 2) {
+        a = V8{} + wa[j];
+        k = V8{} + wk[j];
+      }
       v = s.bias;
       zv = GYROARRAY_LOAD_F(zw + j * ld + g);
-      v += s.sw * zv;
-      if constexpr (kWalk) {
-        zv = GYROARRAY_LOAD_F(zk + j * ld + g);
-        s.w = s.w + s.st * zv;
+      v += a * zv;
+      if constexpr (kWalk == 2) {
         v += s.w;
+        s.w = s.w + k * zv;
       }
       if constexpr (kGm) {
         zv = GYROARRAY_LOAD_F(zg + j * ld + g);
@@ -117,9 +172,9 @@ __attribute__((always_inline)) inline void compose_rows_impl(
       v = hi < v ? hi : v;
       if constexpr (kQ != 0) {
         const V8 u = v * viq;
-        V8 k = (u + magic) - magic;              // nearest level (ties to even)
-        if constexpr (kQ == 2) k = k > u ? k - one : k;  // floor
-        v = k * vq;
+        V8 r = (u + magic) - magic;              // nearest level (ties to even)
+        if constexpr (kQ == 2) r = r > u ? r - one : r;  // floor
+        v = r * vq;
       }
     };
     // The stores of a group's epoch, cut to the rows that exist.
@@ -184,15 +239,25 @@ __attribute__((always_inline)) inline void compose_rows_impl(
   for (std::size_t j = 0; j < nb; ++j) {
     // Buffers of terms not in this kernel may be empty (null): no pointer into them.
     double* __restrict xj = x + j * un;
-    const float* __restrict zkj = kWalk ? zk + j * ld : nullptr;
+    const float* __restrict zwj = kWalk == 2 ? zw + j * ld : nullptr;
+    const float* __restrict zkj = kWalk == 1 ? zk + j * ld : nullptr;
     const float* __restrict zgj = kGm ? zg + j * ld : nullptr;
+    const double* __restrict waj = kWalk == 2 && kCoef != 2 ? (kCoef == 1 ? wa + j * ld : wa) : nullptr;
+    const double* __restrict wkj = kWalk == 2 && kCoef != 2 ? (kCoef == 1 ? wk + j * ld : wk) : nullptr;
+    const double aj = kWalk == 2 && kCoef == 2 ? wa[j] : 0.0, kj = kWalk == 2 && kCoef == 2 ? wk[j] : 0.0;
     for (std::size_t r = 0; r < un; ++r) {
       double v = bias_on[r];
       v += xj[r];
-      if constexpr (kWalk) {
+      if constexpr (kWalk == 1) {
         const double w = walk[r] + step_k[r] * static_cast<double>(zkj[r]);
         walk[r] = w;
         v += w;
+      }
+      if constexpr (kWalk == 2) {
+        const double z = static_cast<double>(zwj[r]);
+        v += (kCoef == 2 ? aj : waj[r]) * z;
+        v += walk[r];
+        walk[r] = walk[r] + (kCoef == 2 ? kj : wkj[r]) * z;
       }
       if constexpr (kGm) {
         const double g = phi[r] * gm[r] + drive[r] * static_cast<double>(zgj[r]);
@@ -211,52 +276,55 @@ __attribute__((always_inline)) inline void compose_rows_impl(
   }
 }
 
-#define GYROARRAY_COMPOSE_ROWS(NAME, EXTRA, WALK, GM, Q)                                   \
-  GYROARRAY_CLONES void NAME(std::size_t nb, int n, std::size_t ld, const float* zw,         \
-                             const double* sig_w, const float* zk, const double* step_k,    \
-                             const float* zg, const double* phi, const double* drive,       \
-                             double* walk, double* gm, const double* bias_on, double fs,    \
-                             double q, double inv_q, double* x) {                           \
-    compose_rows_impl<EXTRA, WALK, GM, Q>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive, \
-                                          walk, gm, bias_on, fs, q, inv_q, x);              \
-  }
-// The benchmark's combination (white + walk, rounding) gets its own vectorised clones;
-// every other combination uses the generic instantiations below.
-GYROARRAY_COMPOSE_ROWS(compose_rows_walk_round, false, true, false, 1)
-GYROARRAY_COMPOSE_ROWS(compose_rows_white_round, false, false, false, 1)
-#undef GYROARRAY_COMPOSE_ROWS
+using ComposeRowsFn = void (*)(const ComposeArgs&);
 
-using ComposeRowsFn = void (*)(std::size_t, int, std::size_t, const float*, const double*,
-                               const float*, const double*, const float*, const double*,
-                               const double*, double*, double*, const double*, double, double,
-                               double, double*);
-
-template <bool kExtra, bool kWalk, bool kGm, int kQ>
-void compose_rows_generic(std::size_t nb, int n, std::size_t ld, const float* zw,
-                          const double* sig_w, const float* zk, const double* step_k,
-                          const float* zg, const double* phi, const double* drive, double* walk,
-                          double* gm, const double* bias_on, double fs, double q, double inv_q,
-                          double* x) {
-  compose_rows_impl<kExtra, kWalk, kGm, kQ>(nb, n, ld, zw, sig_w, zk, step_k, zg, phi, drive,
-                                            walk, gm, bias_on, fs, q, inv_q, x);
+template <bool kExtra, int kWalk, bool kGm, int kQ>
+__attribute__((always_inline)) inline void compose_rows_dispatch(const ComposeArgs& a) {
+  if (kWalk == 2 && a.coef == 1)
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 1>(a);
+  else if (kWalk == 2 && a.coef == 2)
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 2>(a);
+  else
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 0>(a);
 }
 
-template <bool kExtra, bool kWalk, bool kGm>
+// The benchmark's combination (white + walk, rounding) and white noise alone get their
+// own vectorised clones; every other combination uses the generic instantiations below.
+GYROARRAY_CLONES void compose_rows_walk_round(const ComposeArgs& a) {
+  compose_rows_dispatch<false, 2, false, 1>(a);
+}
+GYROARRAY_CLONES void compose_rows_white_round(const ComposeArgs& a) {
+  compose_rows_dispatch<false, 0, false, 1>(a);
+}
+
+template <bool kExtra, int kWalk, bool kGm, int kQ>
+void compose_rows_generic(const ComposeArgs& a) {
+  compose_rows_dispatch<kExtra, kWalk, kGm, kQ>(a);
+}
+
+template <bool kExtra, int kWalk, bool kGm>
 ComposeRowsFn pick_q(int qmode) {
   if (qmode == 1) return &compose_rows_generic<kExtra, kWalk, kGm, 1>;
   if (qmode == 2) return &compose_rows_generic<kExtra, kWalk, kGm, 2>;
   return &compose_rows_generic<kExtra, kWalk, kGm, 0>;
 }
 
-ComposeRowsFn pick_compose(bool extra, bool walk, bool gm, int qmode) {
-  if (!extra && walk && !gm && qmode == 1) return &compose_rows_walk_round;
-  if (!extra && !walk && !gm && qmode == 1) return &compose_rows_white_round;
+template <bool kExtra, int kWalk>
+ComposeRowsFn pick_gm(bool gm, int qmode) {
+  return gm ? pick_q<kExtra, kWalk, true>(qmode) : pick_q<kExtra, kWalk, false>(qmode);
+}
+
+// walk: 0 none, 1 from its own normals (with x, correlated white noise), 2 innovations.
+ComposeRowsFn pick_compose(bool extra, int walk, bool gm, int qmode) {
+  if (!extra && walk == 2 && !gm && qmode == 1) return &compose_rows_walk_round;
+  if (!extra && walk == 0 && !gm && qmode == 1) return &compose_rows_white_round;
   if (extra) {
-    if (walk) return gm ? pick_q<true, true, true>(qmode) : pick_q<true, true, false>(qmode);
-    return gm ? pick_q<true, false, true>(qmode) : pick_q<true, false, false>(qmode);
+    if (walk == 1) return pick_gm<true, 1>(gm, qmode);
+    if (walk == 2) return pick_gm<true, 2>(gm, qmode);
+    return pick_gm<true, 0>(gm, qmode);
   }
-  if (walk) return gm ? pick_q<false, true, true>(qmode) : pick_q<false, true, false>(qmode);
-  return gm ? pick_q<false, false, true>(qmode) : pick_q<false, false, false>(qmode);
+  if (walk == 2) return pick_gm<false, 2>(gm, qmode);
+  return pick_gm<false, 0>(gm, qmode);
 }
 
 // fused[i][k] = sum_r F[i][r] y[r][k] - w_true[k][i], the sum in row order r = 0, 1, ...
@@ -362,6 +430,102 @@ void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::
     for (std::size_t r = 0; r < un; ++r) y[r * ystride + k0] = yem[k0 * un + r];
 }
 }  // namespace
+
+namespace detail {
+
+// The innovations form of white noise plus a rate random walk (docs/sim.md section 1)
+// for one class of rows (the same step variance q and white variance r): the Kalman
+// filter of the walk seen through the white noise, run on no data. P is the variance of
+// the walk's prediction, P_0 = q (b_walk[0] = K sqrt(dt) z_0); per epoch F = P + r,
+// a = sqrt(F), k = P / a, then P <- P r / F + q. It converges geometrically, by
+// (1 - k/a)^2 per epoch; once a step changes P by at most 2^-50 of it, P stays (the
+// coefficients are then constant, within about 1e-12 of the recursion's limit). Double
+// precision, scalar: the same bits for every trial, thread and clone.
+struct WalkRecursion {
+  double q = 0.0, r = 0.0, P = 0.0;
+  bool converged = false;
+  WalkRecursion(double step_variance, double white_variance)
+      : q(step_variance), r(white_variance), P(step_variance) {}
+  void coefficients(double& a, double& k) const {
+    a = std::sqrt(P + r);
+    k = a > 0.0 ? P / a : 0.0;
+  }
+  void step() {
+    if (converged) return;
+    const double F = P + r;
+    const double next = F > 0.0 ? P * r / F + q : q;
+    converged = std::fabs(next - P) <= 0x1p-50 * P;
+    P = next;
+  }
+};
+
+// The coefficients of every class for the first `len` epochs of a trial, computed once
+// for all trials: up to the block after the last class converged, at most kMaxEpochs
+// and kMaxBytes in all (then each trial continues the recursions from `at_end`, block by
+// block).
+struct WalkTable {
+  static constexpr std::size_t kMaxEpochs = std::size_t{1} << 18;  // 4 MB per class
+  static constexpr std::size_t kMaxBytes = std::size_t{32} << 20;   // all classes
+  std::vector<int> row_class;       // per row, -1 without a walk
+  std::vector<WalkRecursion> at_end;  // the recursions after `len` epochs
+  std::vector<double> a, k;         // [class][len]
+  std::size_t len = 0;              // a multiple of the block, or the whole trial
+  bool converged = false;           // every class converged within the table
+  bool uniform = false;             // every row in class 0: one value per epoch
+  std::vector<double> a_ss, k_ss;   // per row (ld entries), once converged
+
+  WalkTable(const std::vector<double>& step, const std::vector<double>& sigma, std::size_t ld,
+            std::int64_t total_epochs) {
+    const std::size_t n = step.size();
+    row_class.assign(n, -1);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (step[r] <= 0.0) continue;
+      const double qv = step[r] * step[r], rv = sigma[r] * sigma[r];
+      std::size_t c = 0;
+      while (c < at_end.size() && !(at_end[c].q == qv && at_end[c].r == rv)) ++c;
+      if (c == at_end.size()) at_end.emplace_back(qv, rv);
+      row_class[r] = static_cast<int>(c);
+    }
+    uniform = std::all_of(row_class.begin(), row_class.end(), [](int c) { return c == 0; });
+    const std::size_t nc = at_end.size(), total = static_cast<std::size_t>(total_epochs);
+    // Run every class until all have converged (or the cap), then to the end of the block.
+    std::vector<std::vector<double>> ca(nc), ck(nc);
+    const std::size_t cap = std::max<std::size_t>(
+        kBlockEpochs, std::min(kMaxEpochs, kMaxBytes / (16 * std::max<std::size_t>(nc, 1)) / kBlockEpochs * kBlockEpochs));
+    std::size_t e = 0;
+    const auto all_converged = [&] {
+      return std::all_of(at_end.begin(), at_end.end(), [](const WalkRecursion& w) { return w.converged; });
+    };
+    while (e < total && e < cap && (!all_converged() || e % kBlockEpochs != 0)) {
+      for (std::size_t c = 0; c < nc; ++c) {
+        double av, kv;
+        at_end[c].coefficients(av, kv);
+        ca[c].push_back(av);
+        ck[c].push_back(kv);
+        at_end[c].step();
+      }
+      ++e;
+    }
+    len = e;
+    converged = all_converged();
+    a.resize(nc * len);
+    k.resize(nc * len);
+    for (std::size_t c = 0; c < nc; ++c) {
+      std::copy(ca[c].begin(), ca[c].end(), a.begin() + static_cast<std::ptrdiff_t>(c * len));
+      std::copy(ck[c].begin(), ck[c].end(), k.begin() + static_cast<std::ptrdiff_t>(c * len));
+    }
+    a_ss.assign(ld, 0.0);
+    k_ss.assign(ld, 0.0);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (row_class[r] < 0)
+        a_ss[r] = sigma[r];
+      else
+        at_end[static_cast<std::size_t>(row_class[r])].coefficients(a_ss[r], k_ss[r]);
+    }
+  }
+};
+
+}  // namespace detail
 
 // ----------------------------------------------------------------------------- options
 
@@ -503,6 +667,10 @@ struct MonteCarlo::Workspace {
   std::vector<std::int64_t> out_epoch;
   // per-trial state
   std::vector<double> bias_on, walk, gm, phi, drive, walk_step;  // ld entries (zero padded)
+  // The innovations form's coefficients (detail::WalkTable) per epoch and row for a
+  // block, when the rows are of several classes; per class, one block's values.
+  detail::LineVector<double> walk_a, walk_k;
+  std::vector<double> class_a, class_k;
   Eigen::MatrixXd H_true;
   detail::FusionEngine::Runner fusion;   // filter path and data-sheet series
   detail::FaultInjector::TrialState fault_state;  // faults (sim/faults.hpp)
@@ -556,6 +724,25 @@ MonteCarlo::MonteCarlo(const geometry::SensorArray& array, SimOptions options)
 
   errors_ = options_.axis_errors.empty() ? std::vector<AxisErrors>(rows_, options_.errors)
                                          : options_.axis_errors;
+
+  // White noise per row and a rate random walk: one normal per sample (innovations form,
+  // detail::WalkTable); with a full noise covariance the walk has its own normals.
+  if (chol_.size() == 0) {
+    const double dt = 1.0 / options_.rate_hz;
+    std::vector<double> step(static_cast<std::size_t>(rows_), 0.0), sig(static_cast<std::size_t>(rows_));
+    bool any = false;
+    for (int r = 0; r < rows_; ++r) {
+      const auto ur = static_cast<std::size_t>(r);
+      if (errors_[ur].bias_walk_dps_rt_s > 0.0) {
+        step[ur] = errors_[ur].bias_walk_dps_rt_s * std::sqrt(dt);
+        any = true;
+      }
+      sig[ur] = sigma_indep_[ur];
+    }
+    if (any)
+      walk_ = std::make_shared<const detail::WalkTable>(step, sig, padded_rows(rows_),
+                                                        options_.calibration_epochs() + options_.epochs());
+  }
 
   // Predictions: every modelled term through the fusion and the bias handling.
   predicted_channel_var_factor_ = options_.bias_removal().white_variance_factor();
@@ -711,6 +898,60 @@ class MonteCarlo::Trial {
         ws.walk_step[r] = e.bias_walk_dps_rt_s * std::sqrt(dt_);
       }
     }
+    // White noise per row (not correlated between rows) and a walk: one normal per
+    // sample in innovations form; with a Cholesky factor the walk has its own normals.
+    walk_mode_ = has_walk_ ? (has_chol_ ? 1 : 2) : 0;
+    if (walk_mode_ == 2 && !mc_.walk_) throw std::logic_error("MonteCarlo: no walk table");
+  }
+
+  // The innovations form's coefficients for the block at e0 (mc_.walk_): from the table
+  // while it lasts, then one value per row once converged, or the recursions continued
+  // by this trial (walk_cont_) past a table that stopped at its cap.
+  void walk_coefficients(std::int64_t e0, std::size_t nb, ComposeArgs& a) {
+    const detail::WalkTable& t = *mc_.walk_;
+    Workspace& ws = ws_;
+    const auto ue0 = static_cast<std::size_t>(e0);
+    const double *ca = nullptr, *ck = nullptr;
+    std::size_t cstride = 0;  // class c's value for epoch j: ca[c * cstride + j]
+    if (ue0 < t.len) {
+      ca = t.a.data() + ue0;
+      ck = t.k.data() + ue0;
+      cstride = t.len;
+    } else if (t.converged) {
+      a.coef = 0;
+      a.wa = t.a_ss.data();
+      a.wk = t.k_ss.data();
+      return;
+    } else {
+      if (walk_cont_.empty()) walk_cont_ = t.at_end;
+      const std::size_t nc = walk_cont_.size();
+      ws.class_a.resize(nc * kB);
+      ws.class_k.resize(nc * kB);
+      for (std::size_t c = 0; c < nc; ++c)
+        for (std::size_t j = 0; j < nb; ++j) {
+          walk_cont_[c].coefficients(ws.class_a[c * kB + j], ws.class_k[c * kB + j]);
+          walk_cont_[c].step();
+        }
+      ca = ws.class_a.data();
+      ck = ws.class_k.data();
+      cstride = kB;
+    }
+    if (t.uniform) {
+      a.coef = 2;
+      a.wa = ca;
+      a.wk = ck;
+      return;
+    }
+    for (std::size_t j = 0; j < nb; ++j)
+      for (int r = 0; r < n_; ++r) {
+        const int c = t.row_class[static_cast<std::size_t>(r)];
+        const std::size_t i = static_cast<std::size_t>(c) * cstride + j;
+        ws.walk_a[j * ld_ + r] = c < 0 ? mc_.sigma_indep_[r] : ca[i];
+        ws.walk_k[j * ld_ + r] = c < 0 ? 0.0 : ck[i];
+      }
+    a.coef = 1;
+    a.wa = ws.walk_a.data();
+    a.wk = ws.walk_k.data();
   }
 
   // The buffers of a block, the bias remover, the filter, faults and detection.
@@ -719,12 +960,17 @@ class MonteCarlo::Trial {
     Workspace& ws = ws_;
     if (mc_.fusion_) mc_.fusion_->start_trial(ws.fusion, ws.bias_on.data());
     const bool truncate = o_.quantization == Quantization::kTruncate;
-    compose_ = pick_compose(epoch_major_, has_walk_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
+    compose_ = pick_compose(epoch_major_, walk_mode_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
     ws.z.resize(kB);
     ws.x.resize(kB * n);
     // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
     ws.zw.resize(kB * ld_);
-    if (has_walk_) ws.zk.resize(kB * ld_);
+    if (walk_mode_ == 1) ws.zk.resize(kB * ld_);
+    if (walk_mode_ == 2 && !mc_.walk_->uniform) {
+      // Zero beyond row n (padding lanes), set here once: the blocks write rows < n.
+      ws.walk_a.assign(kB * ld_, 0.0);
+      ws.walk_k.assign(kB * ld_, 0.0);
+    }
     if (has_gm_) ws.zg.resize(kB * ld_);
     ws.common.resize(has_common_ ? kB : 0);
     ws.zc.resize(has_chol_ ? kB * n : 0);
@@ -770,6 +1016,11 @@ class MonteCarlo::Trial {
           x[j * n + r] = acc;
         }
       }
+    } else if (epoch_major_ && walk_mode_ == 2) {
+      // The composing kernel adds the white noise with the walk (innovations form).
+      fill_normals_interleaved(o_.seed, trial32_, mc_.streams_white_.data(), mc_.streams_white_.size(),
+                               first, nb, ws.zw.data(), ld_);
+      std::fill(x, x + nb * static_cast<std::size_t>(n), 0.0);
     } else if (epoch_major_) {
       for (int r = 0; r < n; ++r) {
         fill_normals(stream(StreamKind::kWhite, r), first, nb, ws.z.data());
@@ -788,7 +1039,7 @@ class MonteCarlo::Trial {
     }
     // 2. Random-walk and Gauss-Markov drives (rows without the term stay zero).
     //    Every row is drawn (a row without the term has a zero step, so its state stays 0).
-    if (has_walk_)
+    if (walk_mode_ == 1)
       fill_normals_interleaved(o_.seed, trial32_, mc_.streams_walk_.data(), mc_.streams_walk_.size(),
                                first, nb, ws.zk.data(), ld_);
     if (has_gm_)
@@ -818,9 +1069,26 @@ class MonteCarlo::Trial {
     Workspace& ws = ws_;
     double* x = ws.x.data();
     // 4. m = H w + errors, then saturation and quantization per axis.
-    compose_(nb, n, ld_, ws.zw.data(), mc_.sigma_indep_.data(), ws.zk.data(), ws.walk_step.data(),
-             ws.zg.data(), ws.phi.data(), ws.drive.data(), ws.walk.data(), ws.gm.data(),
-             ws.bias_on.data(), o_.full_scale_dps, q_, inv_q_, x);
+    ComposeArgs a;
+    a.nb = nb;
+    a.n = n;
+    a.ld = ld_;
+    a.zw = ws.zw.data();
+    a.sig_w = mc_.sigma_indep_.data();
+    a.zk = ws.zk.data();
+    a.step_k = ws.walk_step.data();
+    if (walk_mode_ == 2) walk_coefficients(e0, nb, a);
+    a.zg = ws.zg.data();
+    a.phi = ws.phi.data();
+    a.drive = ws.drive.data();
+    a.walk = ws.walk.data();
+    a.gm = ws.gm.data();
+    a.bias_on = ws.bias_on.data();
+    a.fs = o_.full_scale_dps;
+    a.q = q_;
+    a.inv_q = inv_q_;
+    a.x = x;
+    compose_(a);
     // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
     const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
     stats_.saturated += count_at_edge(x, nb * static_cast<std::size_t>(n), edge);
@@ -946,6 +1214,8 @@ class MonteCarlo::Trial {
   const bool has_common_, has_chol_, epoch_major_;
   const std::size_t ld_;
   bool has_walk_ = false, has_gm_ = false;  // set by the per-trial draws
+  int walk_mode_ = 0;  // pick_compose: 0 none, 1 own normals, 2 innovations form
+  std::vector<detail::WalkRecursion> walk_cont_;  // past a capped table (walk_coefficients)
   ComposeRowsFn compose_ = nullptr;
   std::vector<double> angle_;  // integrated fused error [deg] per axis
 };
@@ -1172,7 +1442,16 @@ ResourceEstimate estimate_resources(const SimOptions& o, int rows, int dim, int 
   const double entry = (n + 2.0 * d) * acc + bins * (n + d) * 8.0 + 128.0;
   const double per_trial = 2.0 * d * 8.0;
   const double series = static_cast<double>(std::min<std::int64_t>(o.record_trials, o.trials)) * epochs * (n + 2.0 * d) * 8.0;
-  r.memory_bytes = th * per_thread + chunks * entry * 2.0 + T * per_trial * 2.0 + series + 1e6;
+  // The innovations-form coefficients of a walk (detail::WalkTable): a and k per sample
+  // for at most 2^18 samples per class of rows (at most one class per row) and 32 MB in
+  // all, and the per-block table [epoch][row] of rows of several classes.
+  double walk_table = 0.0;
+  if (o.errors.bias_walk_dps_rt_s > 0.0 || !o.axis_errors.empty()) {
+    walk_table = std::min(n * std::min(epochs, static_cast<double>(detail::WalkTable::kMaxEpochs)) * 16.0,
+                          static_cast<double>(detail::WalkTable::kMaxBytes)) +
+                 th * block * (n + 16.0) * 16.0;
+  }
+  r.memory_bytes = th * per_thread + chunks * entry * 2.0 + T * per_trial * 2.0 + series + walk_table + 1e6;
   r.output_bytes = 20000.0 + bins * (n + d) * 8.0 + n * n * 16.0 + series +
                    static_cast<double>(o.raw_trials.size()) * epochs * (n + 3.0) * 8.0;
   r.row_samples = T * epochs * n;

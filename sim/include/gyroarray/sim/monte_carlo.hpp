@@ -34,6 +34,7 @@ namespace detail {
 class FusionEngine;
 class FaultInjector;
 class DetectionSetup;
+struct WalkTable;
 }  // namespace detail
 
 struct SimOptions {
@@ -261,6 +262,7 @@ class MonteCarlo {
   std::shared_ptr<const detail::FusionEngine> fusion_;  // SimOptions::filter / datasheet
   std::shared_ptr<const detail::FaultInjector> faults_;     // null without faults
   std::shared_ptr<const detail::DetectionSetup> detection_;  // null without detection
+  std::shared_ptr<const detail::WalkTable> walk_;  // innovations-form coefficients, or null
 };
 
 /// What a simulation will need, estimated before any work (shown by --dry-run, used to
