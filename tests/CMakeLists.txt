@@ -93,6 +93,11 @@ if(Python3_EXECUTABLE AND TARGET gyroarray)
                    ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_study)
   set_tests_properties(plot_study_script PROPERTIES LABELS scripts TIMEOUT 120 COST 18)
 endif()
+# The NumPy peer of the whole-command benchmark (scripts/numpy_pipeline.py), both walks.
+if(Python3_EXECUTABLE)
+  add_test(NAME numpy_peer_script COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/scripts/numpy_peer_test.py)
+  set_tests_properties(numpy_peer_script PROPERTIES LABELS scripts TIMEOUT 120 COST 2)
+endif()
 
 # A downstream project builds against the installed package (examples/downstream).
 if(GYROARRAY_INSTALL AND TARGET gyroarray)
