@@ -1,7 +1,9 @@
 // The gyroarray command line: every subcommand on one CLI::App (cli/app.hpp).
 #include "app.hpp"
 
+#include <initializer_list>
 #include <string>
+#include <vector>
 
 #include <gyroarray/core/version.hpp>
 
@@ -16,19 +18,49 @@ const char* program_description() {
          "Run 'gyroarray COMMAND --help' for the options of one command.";
 }
 
-void add_commands(CLI::App& app) {
+namespace {
+
+// Each registration function and the subcommands it adds, in `gyroarray --help` order.
+struct CommandGroup {
+  void (*add)(CLI::App&);
+  std::initializer_list<const char*> names;
+};
+const CommandGroup kGroups[] = {
+    {&add_run_command, {"run"}},
+    {&add_geometry_command, {"geometry"}},
+    {&add_simulate_command, {"simulate"}},
+    {&add_allan_command, {"allan"}},
+    {&add_search_command, {"search"}},
+    {&add_optimize_command, {"optimize"}},
+    {&add_recorded_commands, {"check", "characterize", "fuse"}},
+    {&add_fdi_command, {"fdi"}},
+};
+
+}  // namespace
+
+std::vector<std::string> command_names() {
+  std::vector<std::string> v;
+  for (const CommandGroup& g : kGroups)
+    for (const char* n : g.names) v.emplace_back(n);
+  return v;
+}
+
+void add_commands(CLI::App& app, const std::string& only) {
   app.set_version_flag("--version", std::string("gyroarray ") + gyroarray::version() +
                                         " (git " + gyroarray::git_revision() + ")");
   app.require_subcommand(1);
   app.fallthrough(false);
-  add_run_command(app);
-  add_geometry_command(app);
-  add_simulate_command(app);
-  add_allan_command(app);
-  add_search_command(app);
-  add_optimize_command(app);
-  add_recorded_commands(app);
-  add_fdi_command(app);
+  // A command line naming a command needs only that command's options: defining all of
+  // them took most of a short run's start (CLI11 allocates each option's strings).
+  const CommandGroup* one = nullptr;
+  for (const CommandGroup& g : kGroups)
+    for (const char* n : g.names)
+      if (only == n) one = &g;
+  if (one) {
+    one->add(app);
+  } else {
+    for (const CommandGroup& g : kGroups) g.add(app);
+  }
   // Keep `gyroarray --help` to one line per command: examples written into a
   // subcommand's description move to its own --help footer.
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {

@@ -8,13 +8,13 @@
 
 namespace gyroarray::cli {
 
-void add_geometry_command(CLI::App& app);   // studies/cli/cmd_geometry.cpp
-void add_simulate_command(CLI::App& app);   // studies/cli/cmd_simulate.cpp
-void add_allan_command(CLI::App& app);      // studies/cli/cmd_allan.cpp
-void add_search_command(CLI::App& app);     // studies/cli/cmd_search.cpp
-void add_optimize_command(CLI::App& app);   // studies/cli/cmd_optimize.cpp
-void add_run_command(CLI::App& app);        // studies/cli/cmd_run.cpp
-void add_recorded_commands(CLI::App& app);
-void add_fdi_command(CLI::App& app);        // cli/cmd_fdi.cpp (fault detection and isolation)  // studies/cli/cmd_recorded.cpp (check, characterize, fuse)
+void add_geometry_command(CLI::App& app);   // cli/cmd_geometry.cpp
+void add_simulate_command(CLI::App& app);   // cli/cmd_simulate.cpp
+void add_allan_command(CLI::App& app);      // cli/cmd_allan.cpp
+void add_search_command(CLI::App& app);     // cli/cmd_search.cpp
+void add_optimize_command(CLI::App& app);   // cli/cmd_optimize.cpp
+void add_run_command(CLI::App& app);        // cli/cmd_run.cpp
+void add_recorded_commands(CLI::App& app);  // cli/cmd_recorded.cpp (check, characterize, fuse)
+void add_fdi_command(CLI::App& app);        // cli/cmd_fdi.cpp (fault detection and isolation)
 
 }  // namespace gyroarray::cli

@@ -23,6 +23,23 @@ expect() {
   fi
 }
 
+# ---- commands: a misspelled one named, each listed one answers --help ------------------
+expect 2 "unknown command 'simulat' (did you mean 'simulate'?); the commands are run, geometry," simulat
+expect 2 "unknown command 'xyz'; the commands are" xyz
+# A command line that names a command defines only that command's options (cli/app.cpp):
+# every command `gyroarray --help` lists must still answer its own --help.
+cmds=$("$bin" --help | awk '/^Subcommands:/ { s = 1; next } s && /^  [a-z]/ { print $1 }')
+[ "$(echo "$cmds" | wc -w)" -ge 10 ] || { echo "FAIL: gyroarray --help lists: $cmds"; failures=$((failures + 1)); }
+for c in $cmds; do
+  count=$((count + 1))
+  out=$("$bin" "$c" --help 2>&1)
+  rc=$?
+  if [ "$rc" -ne 0 ] || [[ "$out" != *"Usage: gyroarray $c"* ]]; then
+    echo "FAIL: gyroarray $c --help: exit $rc"
+    failures=$((failures + 1))
+  fi
+done
+
 # ---- simulate: one vocabulary, flags checked in the user's words (issue 11) ----------
 expect 2 "--arw: give --sigma or --arw, not both" simulate --arw 0.2 --sigma 0.05 --trials 1
 expect 2 "--window: changes nothing here: bias_method is none" simulate --window 51 --trials 1
