@@ -15,8 +15,9 @@ constexpr std::array<BiasMethod, 5> kMethods = {
     BiasMethod::kMovingAverageCausal, BiasMethod::kMovingAverageCentred};
 
 // Moving average of nb epochs starting at e0 (see the header): running sum of the last M
-// samples per channel, recomputed exactly every 16 M epochs. Writes processed epochs
-// epoch-major to y and their epochs to out_epoch; returns the number written.
+// samples per channel, recomputed exactly every 16 M epochs. The ring holds channel c of
+// slot k at ((c / 8) M + k) 8 + c % 8 (BiasRemover::MovingAverageState). Writes processed
+// epochs epoch-major to y and their epochs to out_epoch; returns the number written.
 GYROARRAY_CLONES
 std::size_t moving_average_block(std::size_t nb, int n, int M, bool centred, std::int64_t e0,
                                  const double* __restrict x, double* __restrict ring,
@@ -25,61 +26,66 @@ std::size_t moving_average_block(std::size_t nb, int n, int M, bool centred, std
   const int h = (M - 1) / 2;
   const double inv_m = 1.0 / M;
   const auto un = static_cast<std::size_t>(n);
+  const auto uM = static_cast<std::size_t>(M);
   std::size_t nout = 0;
   // The ring slot e % M, the centred output's slot (e - h) % M and the phase of the
   // exact recomputation (e + 1) % 16 M as counters: three 64-bit divisions per epoch had
   // bound the loop on the divider.
   const std::int64_t period = 16 * static_cast<std::int64_t>(M);
   std::int64_t slot_k = e0 % M, mid_k = ((e0 - h) % M + M) % M, phase = (e0 + 1) % period;
+  // Channel c of slot k.
+  const auto at = [ring, uM](std::size_t k, std::size_t c) { return ring + ((c >> 3) * uM + k) * 8 + (c & 7); };
   for (std::size_t j = 0; j < nb; ++j) {
     const std::int64_t e = e0 + static_cast<std::int64_t>(j);
     const double* __restrict xj = x + j * un;
-    double* __restrict slot = ring + static_cast<std::size_t>(slot_k) * un;
-    const std::int64_t mid = mid_k;
+    const auto slot = static_cast<std::size_t>(slot_k), mid = static_cast<std::size_t>(mid_k);
     if (++slot_k == M) slot_k = 0;
     if (++mid_k == M) mid_k = 0;
     const bool recompute = phase == 0;
     if (++phase == period) phase = 0;
     if (!recompute && e >= M - 1) {
       // The usual epoch in one pass over the channels (the running sum, the ring slot
-      // and the output: 2.42 -> 2.34 ns per sample in BM_Pipeline/1), each value through
-      // the same operations as in the three passes below.
+      // and the output), each value through the same operations as in the three passes
+      // below; eight channels at a time, one ring line.
       double* __restrict yo = y + nout * un;
-      if (centred) {
-        const double* __restrict src = ring + static_cast<std::size_t>(mid) * un;  // not slot
-        for (int r = 0; r < n; ++r) {
-          const double v = xj[r];
-          const double s = sum[r] + (v - slot[r]);
-          sum[r] = s;
-          slot[r] = v;
-          yo[r] = src[r] - s * inv_m;
+      for (std::size_t g = 0; g < un; g += 8) {
+        const std::size_t end = std::min(un, g + 8);
+        double* __restrict sl = at(slot, g) - g;
+        if (centred) {
+          const double* __restrict src = at(mid, g) - g;  // not slot
+          for (std::size_t r = g; r < end; ++r) {
+            const double v = xj[r];
+            const double s = sum[r] + (v - sl[r]);
+            sum[r] = s;
+            sl[r] = v;
+            yo[r] = src[r] - s * inv_m;
+          }
+        } else {
+          for (std::size_t r = g; r < end; ++r) {
+            const double v = xj[r];
+            const double s = sum[r] + (v - sl[r]);
+            sum[r] = s;
+            sl[r] = v;
+            yo[r] = v - s * inv_m;
+          }
         }
-        out_epoch[nout++] = e - h;
-      } else {
-        for (int r = 0; r < n; ++r) {
-          const double v = xj[r];
-          const double s = sum[r] + (v - slot[r]);
-          sum[r] = s;
-          slot[r] = v;
-          yo[r] = v - s * inv_m;
-        }
-        out_epoch[nout++] = e;
       }
+      out_epoch[nout++] = centred ? e - h : e;
       continue;
     }
-    for (int r = 0; r < n; ++r) {
-      sum[r] += xj[r] - slot[r];
-      slot[r] = xj[r];
+    for (std::size_t r = 0; r < un; ++r) {
+      double* sl = at(slot, r);
+      sum[r] += xj[r] - *sl;
+      *sl = xj[r];
     }
     if (recompute) {
-      for (int r = 0; r < n; ++r) sum[r] = 0.0;
-      for (int k = 0; k < M; ++k)
-        for (int r = 0; r < n; ++r) sum[r] += ring[static_cast<std::size_t>(k) * un + r];
+      for (std::size_t r = 0; r < un; ++r) sum[r] = 0.0;
+      for (std::size_t k = 0; k < uM; ++k)
+        for (std::size_t r = 0; r < un; ++r) sum[r] += *at(k, r);
     }
     if (e < M - 1) continue;
-    const double* __restrict src = centred ? ring + static_cast<std::size_t>(mid) * un : xj;
     double* __restrict yo = y + nout * un;
-    for (int r = 0; r < n; ++r) yo[r] = src[r] - sum[r] * inv_m;
+    for (std::size_t r = 0; r < un; ++r) yo[r] = (centred ? *at(mid, r) : xj[r]) - sum[r] * inv_m;
     out_epoch[nout++] = centred ? e - h : e;
   }
   return nout;
@@ -172,9 +178,28 @@ void BiasRemover::reset(const double* known_bias) {
     bias_.assign(known_bias, known_bias + un);
   else if (options_.method != BiasMethod::kKnown || bias_.size() != un)
     bias_.assign(un, 0.0);
-  sum_.assign(un, 0.0);
+  // Whole groups of 8 channels (MovingAverageState).
+  const std::size_t padded = (un + 7) / 8 * 8;
+  sum_.assign(padded, 0.0);
   if (is_moving_average(options_.method))
-    ring_.assign(static_cast<std::size_t>(options_.window) * un, 0.0);
+    ring_.assign(static_cast<std::size_t>(options_.window) * padded, 0.0);
+}
+
+bool BiasRemover::usual_epochs(std::size_t nb) const {
+  if (options_.method != BiasMethod::kMovingAverageCausal) return false;
+  const std::int64_t M = options_.window, period = 16 * M;
+  const std::int64_t e0 = next_epoch_, e1 = e0 + static_cast<std::int64_t>(nb);
+  // Epoch e recomputes the sum when (e + 1) % period == 0 (moving_average_block).
+  return e0 >= M - 1 && (e1 / period == e0 / period);
+}
+
+BiasRemover::MovingAverageState BiasRemover::moving_average_state() {
+  MovingAverageState s;
+  s.ring = ring_.data();
+  s.sum = sum_.data();
+  s.window = options_.window;
+  s.slot = static_cast<std::size_t>(next_epoch_ % options_.window);
+  return s;
 }
 
 std::size_t BiasRemover::process(const double* x, std::size_t nb, double* y,

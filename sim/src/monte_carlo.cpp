@@ -68,6 +68,44 @@ std::size_t padded_rows(int n) { return (static_cast<std::size_t>(n) + 15) / 16 
 // cut to the rows that exist (4-, 2-, 1-value moves), never into the next epoch's rows.
 // The comparisons are std::max(v, -fs) and std::min(v, fs) written out: (v < -fs) ? -fs
 // : v and (fs < v) ? fs : v.
+typedef double V8d __attribute__((vector_size(8 * sizeof(double))));
+
+// An 8 x 8 tile in registers: a[i] holds rows 0-7 of epoch i, v[c] gets row c of epochs
+// 0-7 (three rounds of pairwise shuffles, __builtin_shufflevector: GCC 12 and clang).
+// Arrays by reference: a 64-byte vector as a parameter or result trips -Wpsabi.
+__attribute__((always_inline)) inline void transpose_tile(const V8d (&a)[8], V8d (&v)[8]) {
+  V8d t[8], u[8];
+  for (std::size_t p = 0; p < 8; p += 2) {  // pairs of epochs: even and odd rows
+    t[p] = __builtin_shufflevector(a[p], a[p + 1], 0, 8, 2, 10, 4, 12, 6, 14);
+    t[p + 1] = __builtin_shufflevector(a[p], a[p + 1], 1, 9, 3, 11, 5, 13, 7, 15);
+  }
+  for (std::size_t p : {std::size_t{0}, std::size_t{1}, std::size_t{4}, std::size_t{5}}) {  // fours
+    u[p] = __builtin_shufflevector(t[p], t[p + 2], 0, 1, 8, 9, 4, 5, 12, 13);
+    u[p + 2] = __builtin_shufflevector(t[p], t[p + 2], 2, 3, 10, 11, 6, 7, 14, 15);
+  }
+  // u[p] (p < 4) holds row p of epochs 0-3, then row p + 4 of the same epochs; u[p + 4]
+  // the same of epochs 4-7. So v[c] is row c of epochs 0-7.
+  for (std::size_t p = 0; p < 4; ++p) {
+    v[p] = __builtin_shufflevector(u[p], u[p + 4], 0, 1, 2, 3, 8, 9, 10, 11);
+    v[p + 4] = __builtin_shufflevector(u[p], u[p + 4], 4, 5, 6, 7, 12, 13, 14, 15);
+  }
+}
+
+// The first `rows` values of v to p (rows <= 8): 4-, 2-, 1-value moves.
+__attribute__((always_inline)) inline void store_rows(double* p, std::size_t rows, const V8d& v) {
+  if (rows == 8) {
+    std::memcpy(p, &v, sizeof v);
+    return;
+  }
+  const char* src = reinterpret_cast<const char*>(&v);
+  std::size_t r = 0;
+  for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
+    if (rows - r >= piece) {
+      std::memcpy(p + r, src + r * sizeof(double), piece * sizeof(double));
+      r += piece;
+    }
+}
+
 struct ComposeArgs {
   std::size_t nb = 0;  // epochs of the block
   int n = 0;           // rows
@@ -87,9 +125,19 @@ struct ComposeArgs {
   const double* bias_on = nullptr; // [ld]
   double fs = 0, q = 1, inv_q = 1;
   double* x = nullptr;             // [epoch][n] in (kExtra) and out
+  // kMa: the causal moving average's usual epochs (BiasRemover::MovingAverageState),
+  // fused with the clipped count and the transpose: y[row * ystride + epoch] out, x not
+  // written (nb a multiple of 8).
+  double* ring = nullptr;          // [group of 8 rows][slot][8]
+  double* ma_sum = nullptr;        // [n padded to a multiple of 8]
+  std::size_t slot = 0, window = 0;
+  double* y = nullptr;
+  std::size_t ystride = 0;
+  double edge = 0;                 // clipped: |v| >= edge
+  std::uint64_t* clipped = nullptr;
 };
 
-template <bool kExtra, int kWalk, bool kGm, int kQ, int kCoef>
+template <bool kExtra, int kWalk, bool kGm, int kQ, int kCoef, bool kMa>
 __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& A) {
   const std::size_t nb = A.nb, ld = A.ld;
   const int n = A.n;
@@ -108,9 +156,9 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
   const double fs = A.fs, q = A.q, inv_q = A.inv_q;
   double* __restrict x = A.x;
   static_assert(kExtra || kWalk != 1, "the walk from its own normals comes with x (kExtra)");
+  static_assert(!kExtra || !kMa, "the moving average is fused on the per-row path only");
   if constexpr (!kExtra) {
-    typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
-    typedef float F8 __attribute__((vector_size(8 * sizeof(float))));
+    typedef V8d V8;
     // (No helper functions: a 64-byte vector as a parameter or result trips -Wpsabi.)
 #define GYROARRAY_SPLAT(c) V8{(c), (c), (c), (c), (c), (c), (c), (c)}
     const auto un = static_cast<std::size_t>(n);
@@ -120,9 +168,11 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
 #undef GYROARRAY_SPLAT
     // The state of one group of 8 rows (sw: sigma, or a for the walk rows' steady state).
     struct Group {
-      V8 bias, sw, k{}, w{}, ph{}, dr{}, gmv{};
+      V8 bias, sw, k{}, w{}, ph{}, dr{}, gmv{}, sum{};
     };
-#define GYROARRAY_LOAD_F(p) (std::memcpy(&zf, (p), sizeof zf), __builtin_convertvector(zf, V8))
+// 8 floats widened: element by element, which GCC 12 compiles to one vcvtps2pd zmm in
+// the AVX-512 clone (__builtin_convertvector became two halves, an extract and an insert).
+#define GYROARRAY_LOAD_F(p) V8{(p)[0], (p)[1], (p)[2], (p)[3], (p)[4], (p)[5], (p)[6], (p)[7]}
     const auto load = [&](std::size_t g, Group& s) __attribute__((always_inline)) {
       std::memcpy(&s.bias, bias_on + g, sizeof s.bias);
       if constexpr (kWalk == 2) {
@@ -139,14 +189,15 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
         std::memcpy(&s.dr, drive + g, sizeof s.dr);
         std::memcpy(&s.gmv, gm + g, sizeof s.gmv);
       }
+      if constexpr (kMa) std::memcpy(&s.sum, A.ma_sum + g, sizeof s.sum);
     };
     const auto save = [&](std::size_t g, const Group& s) __attribute__((always_inline)) {
       if constexpr (kWalk == 2) std::memcpy(walk + g, &s.w, sizeof s.w);
       if constexpr (kGm) std::memcpy(gm + g, &s.gmv, sizeof s.gmv);
+      if constexpr (kMa) std::memcpy(A.ma_sum + g, &s.sum, sizeof s.sum);  // padded
     };
     // One epoch of a group into v (inlined; by reference: -Wpsabi again).
     const auto epoch = [&](std::size_t j, std::size_t g, Group& s, V8& v) __attribute__((always_inline)) {
-      F8 zf;
       V8 zv, a = s.sw, k = s.k;
       if constexpr (kWalk == 2 && kCoef == 1) {
         std::memcpy(&a, wa + j * ld + g, sizeof a);
@@ -179,20 +230,91 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
     };
     // The stores of a group's epoch, cut to the rows that exist.
     const auto store = [&](std::size_t j, std::size_t g, std::size_t rows, const V8& v)
-        __attribute__((always_inline)) {
-      double* __restrict xo = x + j * un + g;
-      if (rows == 8) {
-        std::memcpy(xo, &v, sizeof v);
-        return;
-      }
-      const char* src = reinterpret_cast<const char*>(&v);
-      std::size_t r = 0;
-      for (std::size_t piece : {std::size_t{4}, std::size_t{2}, std::size_t{1}})
-        if (rows - r >= piece) {
-          std::memcpy(xo + r, src + r * sizeof(double), piece * sizeof(double));
-          r += piece;
+        __attribute__((always_inline)) { store_rows(x + j * un + g, rows, v); };
+    if constexpr (kMa) {
+      // Per group and epoch, after composing v: the clipped count (|v| >= edge, rows
+      // that exist), then the moving average's usual epoch (BiasRemover, the same
+      // operations in the same order: s = sum + (v - old); y = v - s * (1 / M)); the y
+      // of 8 epochs are transposed in registers and stored per row. Two groups in flight
+      // as below.
+      // The count in doubles (exact below 2^53): selects between double vectors compile
+      // to a compare and a blend, where long-vector comparisons came out scalar.
+      const V8 vinv_m = V8{} + 1.0 / static_cast<double>(A.window);
+      const V8 ve = V8{} + A.edge, zero{};
+      double* __restrict ring = A.ring;
+      double* __restrict y = A.y;
+      const std::size_t ys = A.ystride, M = A.window;
+      V8 cnt{};
+      const auto lanes = [](std::size_t rows, V8& m) __attribute__((always_inline)) {
+        m = V8{};
+        for (std::size_t l = 0; l < rows; ++l) m[l] = 1.0;
+      };
+      const auto ma = [&](double* __restrict slotp, const V8& mask, Group& s, const V8& v, V8& yo)
+          __attribute__((always_inline)) {
+        const V8 av = v < zero ? -v : v;
+        cnt += av >= ve ? mask : zero;
+        V8 old;
+        std::memcpy(&old, slotp, sizeof old);
+        const V8 sm = s.sum + (v - old);
+        s.sum = sm;
+        std::memcpy(slotp, &v, sizeof v);  // the ring's padding lanes are its own
+        yo = v - sm * vinv_m;
+      };
+      const auto tile_out = [&](std::size_t j0, std::size_t g, std::size_t rows, const V8 (&t)[8])
+          __attribute__((always_inline)) {
+        V8 o[8];
+        transpose_tile(t, o);
+        if (rows == 8) {
+          for (std::size_t c = 0; c < 8; ++c) std::memcpy(y + (g + c) * ys + j0, &o[c], sizeof(V8));
+        } else {
+          for (std::size_t c = 0; c < rows; ++c) std::memcpy(y + (g + c) * ys + j0, &o[c], sizeof(V8));
         }
-    };
+      };
+      // A pair of groups at g: rows0 and rows1 rows (rows1 0: one group), each either a
+      // compile-time 8 or 0 (std::integral_constant) or a count known only at run time.
+      using C8 = std::integral_constant<std::size_t, 8>;
+      using C0 = std::integral_constant<std::size_t, 0>;
+      const auto pair = [&](std::size_t g, auto r0, auto r1) __attribute__((always_inline)) {
+        constexpr bool kTwo = !std::is_same_v<decltype(r1), C0>;
+        const std::size_t rows0 = r0, rows1 = r1;
+        V8 m0, m1;
+        lanes(rows0, m0);
+        lanes(rows1, m1);
+        Group s0, s1;
+        load(g, s0);
+        if constexpr (kTwo) load(g + 8, s1);
+        std::size_t slot = A.slot;
+        double* __restrict ring0 = ring + (g >> 3) * M * 8;  // the groups' slots
+        double* __restrict ring1 = ring0 + M * 8;
+        for (std::size_t j0 = 0; j0 < nb; j0 += 8) {
+          V8 t0[8], t1[8], v0, v1;
+          for (std::size_t i = 0; i < 8; ++i) {
+            const std::size_t k = slot;
+            if (++slot == M) slot = 0;
+            epoch(j0 + i, g, s0, v0);
+            if constexpr (kTwo) epoch(j0 + i, g + 8, s1, v1);
+            ma(ring0 + k * 8, m0, s0, v0, t0[i]);
+            if constexpr (kTwo) ma(ring1 + k * 8, m1, s1, v1, t1[i]);
+          }
+          tile_out(j0, g, rows0, t0);
+          if constexpr (kTwo) tile_out(j0, g + 8, rows1, t1);
+        }
+        save(g, s0);
+        if constexpr (kTwo) save(g + 8, s1);
+      };
+      std::size_t g = 0;
+      for (; g + 16 <= un; g += 16) pair(g, C8{}, C8{});
+      if (un - g > 8)
+        pair(g, C8{}, un - g - 8);
+      else if (un - g == 8)
+        pair(g, C8{}, C0{});
+      else if (un > g)
+        pair(g, un - g, C0{});
+      std::uint64_t c = 0;
+      for (std::size_t l = 0; l < 8; ++l) c += static_cast<std::uint64_t>(cnt[l]);  // exact
+      *A.clipped += c;
+      return;
+    }
     // Two groups at a time where there are more than 8 rows left: two independent walk
     // and Gauss-Markov recursions in flight instead of one (each step waits for the
     // previous epoch's add).
@@ -278,53 +400,62 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
 
 using ComposeRowsFn = void (*)(const ComposeArgs&);
 
-template <bool kExtra, int kWalk, bool kGm, int kQ>
+template <bool kExtra, int kWalk, bool kGm, int kQ, bool kMa>
 __attribute__((always_inline)) inline void compose_rows_dispatch(const ComposeArgs& a) {
   if (kWalk == 2 && a.coef == 1)
-    compose_rows_impl<kExtra, kWalk, kGm, kQ, 1>(a);
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 1, kMa>(a);
   else if (kWalk == 2 && a.coef == 2)
-    compose_rows_impl<kExtra, kWalk, kGm, kQ, 2>(a);
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 2, kMa>(a);
   else
-    compose_rows_impl<kExtra, kWalk, kGm, kQ, 0>(a);
+    compose_rows_impl<kExtra, kWalk, kGm, kQ, 0, kMa>(a);
 }
 
 // The benchmark's combination (white + walk, rounding) and white noise alone get their
-// own vectorised clones; every other combination uses the generic instantiations below.
+// own vectorised clones, with and without the moving average fused in; every other
+// combination uses the generic instantiations below.
 GYROARRAY_CLONES void compose_rows_walk_round(const ComposeArgs& a) {
-  compose_rows_dispatch<false, 2, false, 1>(a);
+  compose_rows_dispatch<false, 2, false, 1, false>(a);
 }
 GYROARRAY_CLONES void compose_rows_white_round(const ComposeArgs& a) {
-  compose_rows_dispatch<false, 0, false, 1>(a);
+  compose_rows_dispatch<false, 0, false, 1, false>(a);
+}
+GYROARRAY_CLONES void compose_rows_walk_round_ma(const ComposeArgs& a) {
+  compose_rows_dispatch<false, 2, false, 1, true>(a);
+}
+GYROARRAY_CLONES void compose_rows_white_round_ma(const ComposeArgs& a) {
+  compose_rows_dispatch<false, 0, false, 1, true>(a);
 }
 
-template <bool kExtra, int kWalk, bool kGm, int kQ>
+template <bool kExtra, int kWalk, bool kGm, int kQ, bool kMa>
 void compose_rows_generic(const ComposeArgs& a) {
-  compose_rows_dispatch<kExtra, kWalk, kGm, kQ>(a);
+  compose_rows_dispatch<kExtra, kWalk, kGm, kQ, kMa>(a);
 }
 
-template <bool kExtra, int kWalk, bool kGm>
+template <bool kExtra, int kWalk, bool kGm, bool kMa>
 ComposeRowsFn pick_q(int qmode) {
-  if (qmode == 1) return &compose_rows_generic<kExtra, kWalk, kGm, 1>;
-  if (qmode == 2) return &compose_rows_generic<kExtra, kWalk, kGm, 2>;
-  return &compose_rows_generic<kExtra, kWalk, kGm, 0>;
+  if (qmode == 1) return &compose_rows_generic<kExtra, kWalk, kGm, 1, kMa>;
+  if (qmode == 2) return &compose_rows_generic<kExtra, kWalk, kGm, 2, kMa>;
+  return &compose_rows_generic<kExtra, kWalk, kGm, 0, kMa>;
 }
 
-template <bool kExtra, int kWalk>
+template <bool kExtra, int kWalk, bool kMa>
 ComposeRowsFn pick_gm(bool gm, int qmode) {
-  return gm ? pick_q<kExtra, kWalk, true>(qmode) : pick_q<kExtra, kWalk, false>(qmode);
+  return gm ? pick_q<kExtra, kWalk, true, kMa>(qmode) : pick_q<kExtra, kWalk, false, kMa>(qmode);
 }
 
-// walk: 0 none, 1 from its own normals (with x, correlated white noise), 2 innovations.
-ComposeRowsFn pick_compose(bool extra, int walk, bool gm, int qmode) {
-  if (!extra && walk == 2 && !gm && qmode == 1) return &compose_rows_walk_round;
-  if (!extra && walk == 0 && !gm && qmode == 1) return &compose_rows_white_round;
+// walk: 0 none, 1 from its own normals (with x, correlated white noise), 2 innovations;
+// ma: the moving average fused in (per-row path only, ComposeArgs).
+ComposeRowsFn pick_compose(bool extra, int walk, bool gm, int qmode, bool ma) {
+  if (!extra && walk == 2 && !gm && qmode == 1) return ma ? &compose_rows_walk_round_ma : &compose_rows_walk_round;
+  if (!extra && walk == 0 && !gm && qmode == 1) return ma ? &compose_rows_white_round_ma : &compose_rows_white_round;
   if (extra) {
-    if (walk == 1) return pick_gm<true, 1>(gm, qmode);
-    if (walk == 2) return pick_gm<true, 2>(gm, qmode);
-    return pick_gm<true, 0>(gm, qmode);
+    if (ma) throw std::logic_error("pick_compose: the moving average is fused on the per-row path only");
+    if (walk == 1) return pick_gm<true, 1, false>(gm, qmode);
+    if (walk == 2) return pick_gm<true, 2, false>(gm, qmode);
+    return pick_gm<true, 0, false>(gm, qmode);
   }
-  if (walk == 2) return pick_gm<false, 2>(gm, qmode);
-  return pick_gm<false, 0>(gm, qmode);
+  if (walk == 2) return ma ? pick_gm<false, 2, true>(gm, qmode) : pick_gm<false, 2, false>(gm, qmode);
+  return ma ? pick_gm<false, 0, true>(gm, qmode) : pick_gm<false, 0, false>(gm, qmode);
 }
 
 // fused[i][k] = sum_r F[i][r] y[r][k] - w_true[k][i], the sum in row order r = 0, 1, ...
@@ -390,35 +521,22 @@ std::uint64_t count_at_edge(const double* x, std::size_t count, double edge) {
   return clipped;
 }
 
-// [k][row] -> [row][k] (row stride ystride): 8 x 8 tiles transposed in registers (three
-// rounds of pairwise shuffles, __builtin_shufflevector: GCC 12 and clang). The last
+// [k][row] -> [row][k] (row stride ystride): 8 x 8 tiles transposed in registers
+// (transpose_tile). The last
 // rows (n % 8 of them) go through a tile too: it reads 8 values per epoch, past the
 // epoch's rows into the next epoch's (yem has 8 values of slack after nout * n), and
 // stores only the rows that exist. Only data movement: the values are the same bits.
 GYROARRAY_CLONES
 void transpose_rows(std::size_t nout, int n, const double* yem, double* y, std::size_t ystride) {
-  typedef double V8 __attribute__((vector_size(8 * sizeof(double))));
+  typedef V8d V8;
   const auto un = static_cast<std::size_t>(n);
   std::size_t k0 = 0;
   for (; k0 + 8 <= nout; k0 += 8) {
     for (std::size_t r0 = 0; r0 < un; r0 += 8) {
       const std::size_t rows = std::min<std::size_t>(8, un - r0);
-      V8 a[8], t[8], u[8], v[8];
+      V8 a[8], v[8];
       for (std::size_t i = 0; i < 8; ++i) std::memcpy(&a[i], yem + (k0 + i) * un + r0, sizeof(V8));
-      for (std::size_t p = 0; p < 8; p += 2) {  // pairs of epochs: even and odd rows
-        t[p] = __builtin_shufflevector(a[p], a[p + 1], 0, 8, 2, 10, 4, 12, 6, 14);
-        t[p + 1] = __builtin_shufflevector(a[p], a[p + 1], 1, 9, 3, 11, 5, 13, 7, 15);
-      }
-      for (std::size_t p : {std::size_t{0}, std::size_t{1}, std::size_t{4}, std::size_t{5}}) {  // fours
-        u[p] = __builtin_shufflevector(t[p], t[p + 2], 0, 1, 8, 9, 4, 5, 12, 13);
-        u[p + 2] = __builtin_shufflevector(t[p], t[p + 2], 2, 3, 10, 11, 6, 7, 14, 15);
-      }
-      // u[p] (p < 4) holds row r0 + p of epochs 0-3, then row r0 + p + 4 of the same epochs;
-      // u[p + 4] the same of epochs 4-7. So v[c] is row r0 + c of epochs k0 .. k0 + 7.
-      for (std::size_t p = 0; p < 4; ++p) {
-        v[p] = __builtin_shufflevector(u[p], u[p + 4], 0, 1, 2, 3, 8, 9, 10, 11);
-        v[p + 4] = __builtin_shufflevector(u[p], u[p + 4], 4, 5, 6, 7, 12, 13, 14, 15);
-      }
+      transpose_tile(a, v);
       if (rows == 8) {  // a constant count keeps v in registers
         for (std::size_t c = 0; c < 8; ++c) std::memcpy(y + (r0 + c) * ystride + k0, &v[c], sizeof(V8));
       } else {
@@ -840,9 +958,13 @@ class MonteCarlo::Trial {
     for (std::int64_t e0 = 0; e0 < total_; e0 += static_cast<std::int64_t>(kB)) {
       if (stop.requested()) throw core::Interrupted("the simulation was stopped");
       const std::size_t nb = static_cast<std::size_t>(std::min<std::int64_t>(kB, total_ - e0));
+      // The usual epochs of a causal moving average on the per-row path go through one
+      // kernel (composition, clipped count, moving average, transpose; ComposeArgs):
+      // the same values as the stages one after the other, without storing x.
+      const bool fused = fused_ma_ && nb % 8 == 0 && ws_.remover->usual_epochs(nb);
       draw_inputs(e0, nb);
-      measure(e0, nb);
-      process(nb);
+      measure(e0, nb, fused);
+      process(e0, nb, fused);
     }
     for (int i = 0; i < d_; ++i) stats_.angle_end[i].add(angle_[static_cast<std::size_t>(i)]);
     if (mc_.fusion_) mc_.fusion_->end_trial(ws_.fusion, stats_.fusion);
@@ -960,7 +1082,13 @@ class MonteCarlo::Trial {
     Workspace& ws = ws_;
     if (mc_.fusion_) mc_.fusion_->start_trial(ws.fusion, ws.bias_on.data());
     const bool truncate = o_.quantization == Quantization::kTruncate;
-    compose_ = pick_compose(epoch_major_, walk_mode_, has_gm_, quantized_ ? (truncate ? 2 : 1) : 0);
+    const int qmode = quantized_ ? (truncate ? 2 : 1) : 0;
+    compose_ = pick_compose(epoch_major_, walk_mode_, has_gm_, qmode, false);
+    // The fused kernel writes no x: nothing else may need the raw outputs of a block
+    // (raw sink, filter, detection, output faults; faults take the epoch-major path).
+    fused_ma_ = !epoch_major_ && raw_ == nullptr && !mc_.fusion_ && !mc_.detection_ &&
+                o_.bias_removal().method == BiasMethod::kMovingAverageCausal;
+    compose_ma_ = fused_ma_ ? pick_compose(false, walk_mode_, has_gm_, qmode, true) : nullptr;
     ws.z.resize(kB);
     ws.x.resize(kB * n);
     // Interleaved normals [epoch][row], rows padded to whole 16-lane groups.
@@ -1064,7 +1192,7 @@ class MonteCarlo::Trial {
   }
 
   // Steps 4-4b: the sensors' outputs, as a user of the array would record them.
-  void measure(std::int64_t e0, std::size_t nb) {
+  void measure(std::int64_t e0, std::size_t nb, bool fused) {
     const int n = n_;
     Workspace& ws = ws_;
     double* x = ws.x.data();
@@ -1088,9 +1216,23 @@ class MonteCarlo::Trial {
     a.q = q_;
     a.inv_q = inv_q_;
     a.x = x;
-    compose_(a);
     // Clipped samples: the prediction has no closed form for them (sim/prediction.hpp).
     const double edge = o_.full_scale_dps - (quantized_ ? q_ : 0.0);
+    if (fused) {
+      const BiasRemover::MovingAverageState st = ws.remover->moving_average_state();
+      a.ring = st.ring;
+      a.ma_sum = st.sum;
+      a.slot = st.slot;
+      a.window = static_cast<std::size_t>(st.window);
+      a.y = ws.y.data();
+      a.ystride = kYStride;
+      a.edge = edge;
+      a.clipped = &stats_.saturated;
+      compose_ma_(a);
+      ws.remover->advance(nb);
+      return;
+    }
+    compose_(a);
     stats_.saturated += count_at_edge(x, nb * static_cast<std::size_t>(n), edge);
     // 4b. Output faults (stuck, dropout) on the quantized samples.
     if (mc_.faults_ && mc_.faults_->has_output_faults()) mc_.faults_->apply_outputs(ws.fault_state, e0, nb, n, x);
@@ -1107,13 +1249,19 @@ class MonteCarlo::Trial {
   }
 
   // Steps 5-7: bias handling, fusion, detection, statistics of the block.
-  void process(std::size_t nb) {
+  void process(std::int64_t e0, std::size_t nb, bool fused) {
     const int n = n_, d = d_;
     Workspace& ws = ws_;
-    // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out].
+    // 5. Bias handling (sim/bias_removal.hpp); processed values go to y[row][out]
+    //    (the fused kernel's: already there, one per epoch).
     const std::size_t ystride = kYStride;
-    const std::size_t nout = ws.remover->process(ws.x.data(), nb, ws.yem.data(), ws.out_epoch.data());
-    transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
+    std::size_t nout = nb;
+    if (fused) {
+      for (std::size_t k = 0; k < nb; ++k) ws.out_epoch[k] = e0 + static_cast<std::int64_t>(k);
+    } else {
+      nout = ws.remover->process(ws.x.data(), nb, ws.yem.data(), ws.out_epoch.data());
+      transpose_rows(nout, n, ws.yem.data(), ws.y.data(), ystride);
+    }
     if (nout == 0) return;
     // 6. Errors: channels against the nominal projection, fused (WLS) against the truth.
     if (has_motion_) {
@@ -1214,6 +1362,8 @@ class MonteCarlo::Trial {
   const bool has_common_, has_chol_, epoch_major_;
   const std::size_t ld_;
   bool has_walk_ = false, has_gm_ = false;  // set by the per-trial draws
+  bool fused_ma_ = false;  // ComposeArgs kMa: the blocks of usual moving-average epochs
+  ComposeRowsFn compose_ma_ = nullptr;
   int walk_mode_ = 0;  // pick_compose: 0 none, 1 own normals, 2 innovations form
   std::vector<detail::WalkRecursion> walk_cont_;  // past a capped table (walk_coefficients)
   ComposeRowsFn compose_ = nullptr;

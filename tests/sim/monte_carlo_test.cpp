@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -304,6 +305,71 @@ TEST_CASE("monte_carlo: the interleaved path (whole vectors over padded rows) an
     o.motion.kind = MotionKind::kStatic;
     CHECK(identical(truncated, simulate(array, o)));
     CHECK_FALSE(identical(still, truncated));
+  }
+}
+
+namespace {
+// Takes the raw outputs and drops them: asking for them sends every block through the
+// stages one after the other (composition, clipped count, moving average, transpose).
+class DropRaw : public RawSink {
+ public:
+  void begin_trial(std::int64_t) override {}
+  void block(std::int64_t, std::int64_t, std::size_t nb, const double*, const double*) override { epochs += nb; }
+  void end_trial(std::int64_t) override {}
+  std::atomic<std::size_t> epochs{0};  // the trials run on several threads
+};
+
+SimOptions fused_kernel_options(int variant, bool raw) {
+  SimOptions o;
+  o.duration_s = 10.3;
+  o.trials = 2;
+  o.full_scale_dps = 0.17;
+  o.bias_method = BiasMethod::kMovingAverageCausal;
+  o.window = 101;
+  if (variant >= 1) o.errors.bias_walk_dps_rt_s = 1e-3;
+  if (variant == 2) {
+    o.errors.gm_sigma_dps = 0.01;
+    o.quantization = Quantization::kTruncate;
+  }
+  if (raw) o.raw_trials = {0, 1};
+  return o;
+}
+}  // namespace
+
+TEST_CASE("monte_carlo: the fused moving-average kernel gives the bits of the stages one "
+          "after the other, clipped counts included",
+          "[sim][monte_carlo][determinism]") {
+  // Without a raw sink the usual epochs of a causal moving average (past the first M - 1,
+  // no exact recomputation in the block, whole groups of 8 epochs) go through one kernel
+  // on the per-row path; with one, every block goes through the stages. M = 101 puts
+  // about five in six blocks of 256 epochs through the kernel (a recomputation every
+  // 1616 epochs), 10.3 s at 100 Hz ends on a partial block of 56 epochs (a multiple of
+  // 8: fused when usual). A full scale of 0.17 deg/s (the count starts a level below it,
+  // at 0.17 - 0.0697) against white noise of 0.04 counts 1-6 % of the samples. Row
+  // counts 3 (one partial group), 8, 16 (whole groups and pairs), 24 and 30 (a pair with
+  // a partial second group); white noise alone, with a walk (innovations), and with a
+  // Gauss-Markov bias and truncation (the generic instantiations). Each of three
+  // mutations I tried fails it: counting the lanes beyond the rows (5 checks), the
+  // running sum's update and the ring's slot (15 each).
+  for (int k : {3, 8, 16, 24, 30}) {
+    CAPTURE(k);
+    const geometry::SensorArray array = k % 3 == 0 ? triads(k / 3, 0.04) : test::single_axes(k, 0.04);
+    for (int variant = 0; variant < 3; ++variant) {
+      CAPTURE(variant);
+      const SimOptions o = fused_kernel_options(variant, false), with_raw = fused_kernel_options(variant, true);
+      const MonteCarlo mc(array, o);
+      const SimSummary fused = mc.run_all();
+      const MonteCarlo staged_mc(array, with_raw);
+      DropRaw sink;
+      const SimSummary staged = staged_mc.run_all({}, {}, &sink);
+      CHECK(sink.epochs == 2 * 1030);
+      CHECK(identical(fused, staged));
+      CHECK(fused.saturated_samples == staged.saturated_samples);
+      const double clipped = static_cast<double>(fused.saturated_samples) /
+                             (2.0 * 1030.0 * static_cast<double>(fused.rows));
+      CHECK(clipped > 0.002);
+      CHECK(clipped < 0.15);
+    }
   }
 }
 

@@ -22,6 +22,15 @@ inline geometry::SensorArray triads(int count, double sigma) {
   return geometry::SensorArray(s, sigma);
 }
 
+/// `count` (>= 3) single-axis gyros, azimuths 360 i / count deg and elevations
+/// alternating +-35 deg (full rank), every axis with white noise `sigma` [deg/s].
+inline geometry::SensorArray single_axes(int count, double sigma) {
+  std::vector<geometry::Sensor> s;
+  for (int i = 0; i < count; ++i)
+    s.push_back(geometry::single_axis_az_el(360.0 * i / count, i % 2 == 0 ? 35.0 : -35.0));
+  return geometry::SensorArray(s, sigma);
+}
+
 /// Default options of `trials` trials of `duration_s` seconds, without quantization.
 inline SimOptions unquantized(double duration_s, std::int64_t trials) {
   SimOptions o;
