@@ -185,12 +185,8 @@ void BiasRemover::reset(const double* known_bias) {
     ring_.assign(static_cast<std::size_t>(options_.window) * padded, 0.0);
 }
 
-bool BiasRemover::usual_epochs(std::size_t nb) const {
-  if (options_.method != BiasMethod::kMovingAverageCausal) return false;
-  const std::int64_t M = options_.window, period = 16 * M;
-  const std::int64_t e0 = next_epoch_, e1 = e0 + static_cast<std::int64_t>(nb);
-  // Epoch e recomputes the sum when (e + 1) % period == 0 (moving_average_block).
-  return e0 >= M - 1 && (e1 / period == e0 / period);
+bool BiasRemover::past_warm_up() const {
+  return options_.method == BiasMethod::kMovingAverageCausal && next_epoch_ >= options_.window - 1;
 }
 
 BiasRemover::MovingAverageState BiasRemover::moving_average_state() {
@@ -199,6 +195,8 @@ BiasRemover::MovingAverageState BiasRemover::moving_average_state() {
   s.sum = sum_.data();
   s.window = options_.window;
   s.slot = static_cast<std::size_t>(next_epoch_ % options_.window);
+  s.period = 16 * static_cast<std::int64_t>(options_.window);  // as moving_average_block
+  s.phase = (next_epoch_ + 1) % s.period;
   return s;
 }
 

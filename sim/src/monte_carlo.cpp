@@ -29,9 +29,13 @@
 namespace gyroarray::sim {
 
 namespace {
-constexpr std::size_t kBlockEpochs = 256;  // epochs per processing block
+// Epochs per processing block: 1024 since the moving average was fused into the
+// composing kernel (stop 28: the whole command 0.137 -> 0.129 s from 256, docs/sim.md
+// section 7; before, 512 and 128 were slower than 256). Part of the result: the moments
+// are summed per block.
+constexpr std::size_t kBlockEpochs = 1024;
 // Row stride of the processed rows y[row][out]: one cache line more than a block, so the
-// rows do not start 2 KB apart. At a stride of 2 KB the eight rows of a transpose tile
+// rows do not start a power of two apart. At a stride of 2 KB the eight rows of a transpose tile
 // and of the fusion's row loop fall into the same few L1 sets and evict each other
 // (BM_Pipeline/1 3.53 -> 3.23 ns per sample with the extra line; only the layout moves).
 constexpr std::size_t kYStride = kBlockEpochs + 8;
@@ -106,6 +110,19 @@ __attribute__((always_inline)) inline void store_rows(double* p, std::size_t row
     }
 }
 
+// The moving average's exact recomputation for one group of 8 rows (ring [slot][8]):
+// per lane 0 + ring[0] + ... + ring[M - 1], in that order (BiasRemover). Once per 16 M
+// epochs: out of line.
+__attribute__((noinline)) void ring_sum(const double* ring, std::size_t M, V8d& out) {
+  V8d t{};
+  for (std::size_t k = 0; k < M; ++k) {
+    V8d r;
+    std::memcpy(&r, ring + k * 8, sizeof r);
+    t += r;
+  }
+  out = t;
+}
+
 struct ComposeArgs {
   std::size_t nb = 0;  // epochs of the block
   int n = 0;           // rows
@@ -125,12 +142,13 @@ struct ComposeArgs {
   const double* bias_on = nullptr; // [ld]
   double fs = 0, q = 1, inv_q = 1;
   double* x = nullptr;             // [epoch][n] in (kExtra) and out
-  // kMa: the causal moving average's usual epochs (BiasRemover::MovingAverageState),
-  // fused with the clipped count and the transpose: y[row * ystride + epoch] out, x not
-  // written (nb a multiple of 8).
+  // kMa: the causal moving average past its first M - 1 epochs
+  // (BiasRemover::MovingAverageState), fused with the clipped count and the transpose:
+  // y[row * ystride + epoch] out, x not written (nb a multiple of 8).
   double* ring = nullptr;          // [group of 8 rows][slot][8]
   double* ma_sum = nullptr;        // [n padded to a multiple of 8]
   std::size_t slot = 0, window = 0;
+  std::int64_t phase = 0, period = 0;  // the exact recomputation at phase 0
   double* y = nullptr;
   std::size_t ystride = 0;
   double edge = 0;                 // clipped: |v| >= edge
@@ -233,10 +251,10 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
         __attribute__((always_inline)) { store_rows(x + j * un + g, rows, v); };
     if constexpr (kMa) {
       // Per group and epoch, after composing v: the clipped count (|v| >= edge, rows
-      // that exist), then the moving average's usual epoch (BiasRemover, the same
-      // operations in the same order: s = sum + (v - old); y = v - s * (1 / M)); the y
-      // of 8 epochs are transposed in registers and stored per row. Two groups in flight
-      // as below.
+      // that exist), then the moving average's epoch (BiasRemover, the same operations
+      // in the same order: s = sum + (v - old), at phase 0 the sum recomputed from the
+      // ring; y = v - s * (1 / M)); the y of 8 epochs are transposed in registers and
+      // stored per row. Two groups in flight as below.
       // The count in doubles (exact below 2^53): selects between double vectors compile
       // to a compare and a blend, where long-vector comparisons came out scalar.
       const V8 vinv_m = V8{} + 1.0 / static_cast<double>(A.window);
@@ -249,15 +267,20 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
         m = V8{};
         for (std::size_t l = 0; l < rows; ++l) m[l] = 1.0;
       };
-      const auto ma = [&](double* __restrict slotp, const V8& mask, Group& s, const V8& v, V8& yo)
-          __attribute__((always_inline)) {
+      const auto ma = [&](double* __restrict group_ring, std::size_t k, bool recompute, const V8& mask,
+                          Group& s, const V8& v, V8& yo) __attribute__((always_inline)) {
+        double* __restrict slotp = group_ring + k * 8;
         const V8 av = v < zero ? -v : v;
         cnt += av >= ve ? mask : zero;
         V8 old;
         std::memcpy(&old, slotp, sizeof old);
-        const V8 sm = s.sum + (v - old);
+        V8 sm = s.sum + (v - old);
         s.sum = sm;
         std::memcpy(slotp, &v, sizeof v);  // the ring's padding lanes are its own
+        if (__builtin_expect(recompute, 0)) {
+          ring_sum(group_ring, M, sm);
+          s.sum = sm;
+        }
         yo = v - sm * vinv_m;
       };
       const auto tile_out = [&](std::size_t j0, std::size_t g, std::size_t rows, const V8 (&t)[8])
@@ -284,6 +307,7 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
         load(g, s0);
         if constexpr (kTwo) load(g + 8, s1);
         std::size_t slot = A.slot;
+        std::int64_t phase = A.phase;
         double* __restrict ring0 = ring + (g >> 3) * M * 8;  // the groups' slots
         double* __restrict ring1 = ring0 + M * 8;
         for (std::size_t j0 = 0; j0 < nb; j0 += 8) {
@@ -291,10 +315,12 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
           for (std::size_t i = 0; i < 8; ++i) {
             const std::size_t k = slot;
             if (++slot == M) slot = 0;
+            const bool recompute = phase == 0;
+            if (++phase == A.period) phase = 0;
             epoch(j0 + i, g, s0, v0);
             if constexpr (kTwo) epoch(j0 + i, g + 8, s1, v1);
-            ma(ring0 + k * 8, m0, s0, v0, t0[i]);
-            if constexpr (kTwo) ma(ring1 + k * 8, m1, s1, v1, t1[i]);
+            ma(ring0, k, recompute, m0, s0, v0, t0[i]);
+            if constexpr (kTwo) ma(ring1, k, recompute, m1, s1, v1, t1[i]);
           }
           tile_out(j0, g, rows0, t0);
           if constexpr (kTwo) tile_out(j0, g + 8, rows1, t1);
@@ -958,10 +984,10 @@ class MonteCarlo::Trial {
     for (std::int64_t e0 = 0; e0 < total_; e0 += static_cast<std::int64_t>(kB)) {
       if (stop.requested()) throw core::Interrupted("the simulation was stopped");
       const std::size_t nb = static_cast<std::size_t>(std::min<std::int64_t>(kB, total_ - e0));
-      // The usual epochs of a causal moving average on the per-row path go through one
-      // kernel (composition, clipped count, moving average, transpose; ComposeArgs):
-      // the same values as the stages one after the other, without storing x.
-      const bool fused = fused_ma_ && nb % 8 == 0 && ws_.remover->usual_epochs(nb);
+      // A causal moving average past its first M - 1 epochs, on the per-row path, goes
+      // through one kernel (composition, clipped count, moving average, transpose;
+      // ComposeArgs): the same values as the stages one after the other, without x.
+      const bool fused = fused_ma_ && nb % 8 == 0 && ws_.remover->past_warm_up();
       draw_inputs(e0, nb);
       measure(e0, nb, fused);
       process(e0, nb, fused);
@@ -1224,6 +1250,8 @@ class MonteCarlo::Trial {
       a.ma_sum = st.sum;
       a.slot = st.slot;
       a.window = static_cast<std::size_t>(st.window);
+      a.phase = st.phase;
+      a.period = st.period;
       a.y = ws.y.data();
       a.ystride = kYStride;
       a.edge = edge;
@@ -1362,7 +1390,7 @@ class MonteCarlo::Trial {
   const bool has_common_, has_chol_, epoch_major_;
   const std::size_t ld_;
   bool has_walk_ = false, has_gm_ = false;  // set by the per-trial draws
-  bool fused_ma_ = false;  // ComposeArgs kMa: the blocks of usual moving-average epochs
+  bool fused_ma_ = false;  // ComposeArgs kMa: the blocks past the moving average's warm-up
   ComposeRowsFn compose_ma_ = nullptr;
   int walk_mode_ = 0;  // pick_compose: 0 none, 1 own normals, 2 innovations form
   std::vector<detail::WalkRecursion> walk_cont_;  // past a capped table (walk_coefficients)

@@ -321,11 +321,11 @@ class DropRaw : public RawSink {
 
 SimOptions fused_kernel_options(int variant, bool raw) {
   SimOptions o;
-  o.duration_s = 10.3;
+  o.duration_s = 30.8;
   o.trials = 2;
   o.full_scale_dps = 0.17;
   o.bias_method = BiasMethod::kMovingAverageCausal;
-  o.window = 101;
+  o.window = 21;
   if (variant >= 1) o.errors.bias_walk_dps_rt_s = 1e-3;
   if (variant == 2) {
     o.errors.gm_sigma_dps = 0.01;
@@ -339,18 +339,19 @@ SimOptions fused_kernel_options(int variant, bool raw) {
 TEST_CASE("monte_carlo: the fused moving-average kernel gives the bits of the stages one "
           "after the other, clipped counts included",
           "[sim][monte_carlo][determinism]") {
-  // Without a raw sink the usual epochs of a causal moving average (past the first M - 1,
-  // no exact recomputation in the block, whole groups of 8 epochs) go through one kernel
-  // on the per-row path; with one, every block goes through the stages. M = 101 puts
-  // about five in six blocks of 256 epochs through the kernel (a recomputation every
-  // 1616 epochs), 10.3 s at 100 Hz ends on a partial block of 56 epochs (a multiple of
-  // 8: fused when usual). A full scale of 0.17 deg/s (the count starts a level below it,
-  // at 0.17 - 0.0697) against white noise of 0.04 counts 1-6 % of the samples. Row
-  // counts 3 (one partial group), 8, 16 (whole groups and pairs), 24 and 30 (a pair with
-  // a partial second group); white noise alone, with a walk (innovations), and with a
-  // Gauss-Markov bias and truncation (the generic instantiations). Each of three
-  // mutations I tried fails it: counting the lanes beyond the rows (5 checks), the
-  // running sum's update and the ring's slot (15 each).
+  // Without a raw sink the epochs of a causal moving average past its first M - 1 go
+  // through one kernel on the per-row path, in blocks of whole groups of 8 epochs; with
+  // one, every block goes through the stages. M = 21: the first block of 1024 epochs
+  // through the stages (the warm-up), the next two through the kernel with exact
+  // recomputations of the sums (every 336 epochs, three in the first), and 30.8 s at
+  // 100 Hz ends on a partial block of 8 epochs (a multiple of 8: the kernel). A full
+  // scale of 0.17 deg/s (the count starts a level below it, at 0.17 - 0.0697) against
+  // white noise of 0.04 counts 1-6 % of the samples. Row counts 3 (one partial group),
+  // 8, 16 (whole groups and pairs), 24 and 30 (a pair with a partial second group);
+  // white noise alone, with a walk (innovations), and with a Gauss-Markov bias and
+  // truncation (the generic instantiations). Each of four mutations I tried fails it:
+  // counting the lanes beyond the rows, the running sum's update, the ring's slot,
+  // skipping the recomputation.
   for (int k : {3, 8, 16, 24, 30}) {
     CAPTURE(k);
     const geometry::SensorArray array = k % 3 == 0 ? triads(k / 3, 0.04) : test::single_axes(k, 0.04);
@@ -362,11 +363,11 @@ TEST_CASE("monte_carlo: the fused moving-average kernel gives the bits of the st
       const MonteCarlo staged_mc(array, with_raw);
       DropRaw sink;
       const SimSummary staged = staged_mc.run_all({}, {}, &sink);
-      CHECK(sink.epochs == 2 * 1030);
+      CHECK(sink.epochs == 2 * 3080);
       CHECK(identical(fused, staged));
       CHECK(fused.saturated_samples == staged.saturated_samples);
       const double clipped = static_cast<double>(fused.saturated_samples) /
-                             (2.0 * 1030.0 * static_cast<double>(fused.rows));
+                             (2.0 * 3080.0 * static_cast<double>(fused.rows));
       CHECK(clipped > 0.002);
       CHECK(clipped < 0.15);
     }

@@ -84,25 +84,30 @@ class BiasRemover {
   const std::vector<double>& bias_estimate() const { return bias_; }
   const BiasRemovalOptions& options() const { return options_; }
 
-  /// The causal moving average's state, for a caller that runs the usual epochs itself
-  /// with the same operations in the same order, so with the same bits (the Monte-Carlo
-  /// engine's composing kernel, docs/sim.md section 7): per channel c and usual epoch,
-  /// s = sum[c] + (v - old); sum[c] = s; old = v; y = v - s * (1 / M), where old is the
-  /// ring's value of c at the slot, which advances by one (mod M) per epoch. The ring
-  /// holds the last M samples in groups of 8 channels, channel c of slot k at
-  /// ring[((c / 8) M + k) 8 + c % 8], so that a group's slot is one cache line; sum[c]
-  /// is their running sum. Both are padded to whole groups (the padding may be written).
+  /// The causal moving average's state, for a caller that runs epochs past the first
+  /// M - 1 itself with the same operations in the same order, so with the same bits (the
+  /// Monte-Carlo engine's composing kernel, docs/sim.md section 7): per channel c and
+  /// epoch, s = sum[c] + (v - old); sum[c] = s; old = v; y = v - s * (1 / M), where old is
+  /// the ring's value of c at the slot, which advances by one (mod M) per epoch. At an
+  /// epoch whose phase is 0 (the phase advancing by one mod `period` per epoch), after
+  /// old = v, sum[c] is recomputed as 0 + ring[slot 0][c] + ... + ring[slot M - 1][c], in
+  /// that order, before y. The ring holds the last M samples in groups of 8 channels,
+  /// channel c of slot k at ring[((c / 8) M + k) 8 + c % 8], so that a group's slot is one
+  /// cache line; sum[c] is their running sum. Both are padded to whole groups (the padding
+  /// may be written).
   struct MovingAverageState {
     double* ring = nullptr;
     double* sum = nullptr;
-    std::size_t slot = 0;  ///< the ring slot of the next epoch
+    std::size_t slot = 0;    ///< the ring slot of the next epoch
+    std::int64_t phase = 0;  ///< of the next epoch
+    std::int64_t period = 0; ///< 16 M
     int window = 0;
   };
-  /// Whether the next nb epochs are all usual epochs of a causal moving average: past
-  /// the first M - 1 and none at which the running sum is recomputed exactly.
-  bool usual_epochs(std::size_t nb) const;
+  /// Whether the next epochs can go through moving_average_state(): a causal moving
+  /// average, past the first M - 1 epochs.
+  bool past_warm_up() const;
   /// The state (valid until the next process, reset or advance); only when
-  /// usual_epochs(nb) holds for the epochs the caller will run.
+  /// past_warm_up() holds.
   MovingAverageState moving_average_state();
   /// Marks the next nb epochs as run by the caller through moving_average_state().
   void advance(std::size_t nb) { next_epoch_ += static_cast<std::int64_t>(nb); }
