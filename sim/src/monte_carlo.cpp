@@ -110,17 +110,30 @@ __attribute__((always_inline)) inline void store_rows(double* p, std::size_t row
     }
 }
 
-// The moving average's exact recomputation for one group of 8 rows (ring [slot][8]):
-// per lane 0 + ring[0] + ... + ring[M - 1], in that order (BiasRemover). Once per 16 M
-// epochs: out of line.
-__attribute__((noinline)) void ring_sum(const double* ring, std::size_t M, V8d& out) {
-  V8d t{};
-  for (std::size_t k = 0; k < M; ++k) {
-    V8d r;
-    std::memcpy(&r, ring + k * 8, sizeof r);
-    t += r;
+// The moving average's exact recomputation for one or two groups of 8 rows (rings
+// [slot][8]; ring1 null for one): per lane 0 + ring[0] + ... + ring[M - 1], in that order
+// (BiasRemover). Once per 16 M epochs, out of line; two groups' chains of M dependent
+// adds side by side.
+GYROARRAY_CLONES __attribute__((noinline)) void ring_sum(const double* ring0, const double* ring1,
+                                                         std::size_t M, V8d& out0, V8d& out1) {
+  V8d t0{}, t1{};
+  if (ring1 == nullptr) {
+    for (std::size_t k = 0; k < M; ++k) {
+      V8d r;
+      std::memcpy(&r, ring0 + k * 8, sizeof r);
+      t0 += r;
+    }
+  } else {
+    for (std::size_t k = 0; k < M; ++k) {
+      V8d r0, r1;
+      std::memcpy(&r0, ring0 + k * 8, sizeof r0);
+      std::memcpy(&r1, ring1 + k * 8, sizeof r1);
+      t0 += r0;
+      t1 += r1;
+    }
   }
-  out = t;
+  out0 = t0;
+  out1 = t1;
 }
 
 struct ComposeArgs {
@@ -267,20 +280,15 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
         m = V8{};
         for (std::size_t l = 0; l < rows; ++l) m[l] = 1.0;
       };
-      const auto ma = [&](double* __restrict group_ring, std::size_t k, bool recompute, const V8& mask,
-                          Group& s, const V8& v, V8& yo) __attribute__((always_inline)) {
-        double* __restrict slotp = group_ring + k * 8;
+      const auto ma = [&](double* __restrict slotp, const V8& mask, Group& s, const V8& v, V8& yo)
+          __attribute__((always_inline)) {
         const V8 av = v < zero ? -v : v;
         cnt += av >= ve ? mask : zero;
         V8 old;
         std::memcpy(&old, slotp, sizeof old);
-        V8 sm = s.sum + (v - old);
+        const V8 sm = s.sum + (v - old);
         s.sum = sm;
         std::memcpy(slotp, &v, sizeof v);  // the ring's padding lanes are its own
-        if (__builtin_expect(recompute, 0)) {
-          ring_sum(group_ring, M, sm);
-          s.sum = sm;
-        }
         yo = v - sm * vinv_m;
       };
       const auto tile_out = [&](std::size_t j0, std::size_t g, std::size_t rows, const V8 (&t)[8])
@@ -319,8 +327,18 @@ __attribute__((always_inline)) inline void compose_rows_impl(const ComposeArgs& 
             if (++phase == A.period) phase = 0;
             epoch(j0 + i, g, s0, v0);
             if constexpr (kTwo) epoch(j0 + i, g + 8, s1, v1);
-            ma(ring0, k, recompute, m0, s0, v0, t0[i]);
-            if constexpr (kTwo) ma(ring1, k, recompute, m1, s1, v1, t1[i]);
+            ma(ring0 + k * 8, m0, s0, v0, t0[i]);
+            if constexpr (kTwo) ma(ring1 + k * 8, m1, s1, v1, t1[i]);
+            if (__builtin_expect(recompute, 0)) {  // the sums anew, then y again
+              V8 e0, e1;
+              ring_sum(ring0, kTwo ? ring1 : nullptr, M, e0, e1);
+              s0.sum = e0;
+              t0[i] = v0 - e0 * vinv_m;
+              if constexpr (kTwo) {
+                s1.sum = e1;
+                t1[i] = v1 - e1 * vinv_m;
+              }
+            }
           }
           tile_out(j0, g, rows0, t0);
           if constexpr (kTwo) tile_out(j0, g + 8, rows1, t1);

@@ -331,8 +331,10 @@ void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t tria
   alignas(64) std::uint32_t w0[kMaxLanes], w1[kMaxLanes], w2[kMaxLanes], w3[kMaxLanes];
   alignas(64) std::uint32_t c0[kMaxLanes], c1[kMaxLanes], c2[kMaxLanes], c3[kMaxLanes];
   alignas(64) std::uint32_t lane_k[kMaxLanes];
-  // kCopy floats of slack: rows are copied in whole 16-float chunks (see below).
-  alignas(64) float z[4][kMaxLanes + kCopy] = {};
+  // kCopy floats of slack: rows are copied in whole 16-float chunks (see below); the
+  // values past a batch's lanes are zeroed per batch (zeroing all of z per call was a
+  // 4 KB memset per block of every trial, 0.9 % of the pipeline).
+  alignas(64) float z[4][kMaxLanes + kCopy];
   for (std::size_t s0 = 0; s0 < nstreams; s0 += kMaxLanes) {
     const std::size_t g = std::min(kMaxLanes, nstreams - s0);
     const std::size_t step = std::max<std::size_t>(1, kMaxLanes / g);  // blocks per batch
@@ -362,6 +364,7 @@ void generate_streams(std::uint32_t key0, std::uint32_t key1, std::uint32_t tria
       philox_rounds({{c0, c1, c2, c3}, {w0, w1, w2, w3}}, nl, k0s, k1s);
       for (std::size_t i = 0; i < nl; ++i) box_muller_one(w0[i], w1[i], z[0][i], z[1][i]);
       for (std::size_t i = 0; i < nl; ++i) box_muller_one(w2[i], w3[i], z[2][i], z[3][i]);
+      for (std::size_t j = 0; j < 4; ++j) std::fill(z[j] + nl, z[j] + nl + kCopy, 0.0f);
       const std::size_t first_idx = 4 * b0, end_idx = 4 * (b0 + nbk);
       if (chunked && first_idx >= skip && end_idx - skip <= count) {
         // Whole 16-float vector moves, the chunk loop outermost (copy loops with a
