@@ -469,6 +469,9 @@ GYROARRAY_CLONES void compose_rows_walk_round_ma(const ComposeArgs& a) {
 GYROARRAY_CLONES void compose_rows_white_round_ma(const ComposeArgs& a) {
   compose_rows_dispatch<false, 0, false, 1, true>(a);
 }
+GYROARRAY_CLONES void compose_rows_gm_round_ma(const ComposeArgs& a) {
+  compose_rows_dispatch<false, 0, true, 1, true>(a);
+}
 
 template <bool kExtra, int kWalk, bool kGm, int kQ, bool kMa>
 void compose_rows_generic(const ComposeArgs& a) {
@@ -492,6 +495,7 @@ ComposeRowsFn pick_gm(bool gm, int qmode) {
 ComposeRowsFn pick_compose(bool extra, int walk, bool gm, int qmode, bool ma) {
   if (!extra && walk == 2 && !gm && qmode == 1) return ma ? &compose_rows_walk_round_ma : &compose_rows_walk_round;
   if (!extra && walk == 0 && !gm && qmode == 1) return ma ? &compose_rows_white_round_ma : &compose_rows_white_round;
+  if (!extra && walk == 0 && gm && qmode == 1 && ma) return &compose_rows_gm_round_ma;
   if (extra) {
     if (ma) throw std::logic_error("pick_compose: the moving average is fused on the per-row path only");
     if (walk == 1) return pick_gm<true, 1, false>(gm, qmode);

@@ -326,11 +326,9 @@ SimOptions fused_kernel_options(int variant, bool raw) {
   o.full_scale_dps = 0.17;
   o.bias_method = BiasMethod::kMovingAverageCausal;
   o.window = 21;
-  if (variant >= 1) o.errors.bias_walk_dps_rt_s = 1e-3;
-  if (variant == 2) {
-    o.errors.gm_sigma_dps = 0.01;
-    o.quantization = Quantization::kTruncate;
-  }
+  if (variant == 1 || variant == 2) o.errors.bias_walk_dps_rt_s = 1e-3;
+  if (variant >= 2) o.errors.gm_sigma_dps = 0.01;
+  if (variant == 2) o.quantization = Quantization::kTruncate;
   if (raw) o.raw_trials = {0, 1};
   return o;
 }
@@ -348,14 +346,15 @@ TEST_CASE("monte_carlo: the fused moving-average kernel gives the bits of the st
   // scale of 0.17 deg/s (the count starts a level below it, at 0.17 - 0.0697) against
   // white noise of 0.04 counts 1-6 % of the samples. Row counts 3 (one partial group),
   // 8, 16 (whole groups and pairs), 24 and 30 (a pair with a partial second group);
-  // white noise alone, with a walk (innovations), and with a Gauss-Markov bias and
-  // truncation (the generic instantiations). Each of four mutations I tried fails it:
+  // white noise alone, with a walk (innovations), with a walk, a Gauss-Markov bias and
+  // truncation (the generic instantiations), and with a Gauss-Markov bias and rounding
+  // (its own clones, as the MPI benchmark study). Each of four mutations I tried fails it:
   // counting the lanes beyond the rows, the running sum's update, the ring's slot,
   // skipping the recomputation.
   for (int k : {3, 8, 16, 24, 30}) {
     CAPTURE(k);
     const geometry::SensorArray array = k % 3 == 0 ? triads(k / 3, 0.04) : test::single_axes(k, 0.04);
-    for (int variant = 0; variant < 3; ++variant) {
+    for (int variant = 0; variant < 4; ++variant) {
       CAPTURE(variant);
       const SimOptions o = fused_kernel_options(variant, false), with_raw = fused_kernel_options(variant, true);
       const MonteCarlo mc(array, o);
