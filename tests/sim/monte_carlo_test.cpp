@@ -371,6 +371,14 @@ TEST_CASE("monte_carlo: the fused moving-average kernel gives the bits of the st
       CHECK(clipped < 0.15);
     }
   }
+  // The kernel's state (ring, sums) is per thread and reset per trial: any thread count
+  // gives the same bits.
+  SimOptions one = fused_kernel_options(1, false), three = one;
+  one.trials = three.trials = 7;
+  one.threads = 1;
+  three.threads = 3;
+  const geometry::SensorArray array = triads(10, 0.04);
+  CHECK(identical(simulate(array, one), simulate(array, three)));
 }
 
 TEST_CASE("monte_carlo: fused error is unbiased under sinusoidal motion with a perfect "
