@@ -1,5 +1,9 @@
-# Study for the SIGKILL test (tests/studies/kill_test.sh): 24 short Monte-Carlo run
-# points, so a run can be killed between and during checkpoints.
+# Study for the SIGKILL test (tests/batch/kill_test.sh): 24 short Monte-Carlo run
+# points, so a run can be killed between and during checkpoints. The kills come after
+# 0.3 + 0.7 + 1.1 + 0.2 + 0.9 s of successive resumed runs, so the study must take well
+# over that: 5.1 s on the 2-core build machine (384 trials a point; with 128 it took
+# 2.1 s once the simulation got faster in stop 28, and a resumed round could finish
+# before its kill).
 study: kill_check
 description: "killed-run recovery check"
 seed: 11
@@ -14,7 +18,7 @@ runs:
     name: mc
     rate_hz: 100
     duration_s: 600
-    trials: 128
+    trials: 384
     noise: {bias_walk_dps_rt_s: 1.0e-4}
     bias_method: moving-average
     window: 101
